@@ -167,7 +167,9 @@ void write_checkpoint(const std::string& path, World& world, const CheckpointHea
     w.pod(hash);
     w.raw(trailer, sizeof trailer);
 
-    const std::string tmp = path + ".tmp";
+    // A name of this process's own: two runs filling the same cache entry at once must not write
+    // into one temporary file (the rename is atomic, so either complete file may win).
+    const std::string tmp = path + ".tmp." + std::to_string(::getpid());
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
     if (!f)
         throw CheckpointError("cannot write checkpoint '" + tmp + "'");

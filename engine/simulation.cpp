@@ -43,7 +43,17 @@ void Simulation::prepare(const RunOptions& opt) {
     schedule_.set_serial(opt.serial);
 }
 
+void Simulation::initialize() {
+    if (initialized_)
+        return;
+    initialized_ = true; // before the call: the initial state may itself load a checkpoint
+    if (initial_state_)
+        initial_state_(*this);
+}
+
 void Simulation::step() {
+    if (!initialized_)
+        initialize();
     StepContext ctx;
     ctx.step = step_;
     ctx.time = time_;
@@ -77,6 +87,7 @@ void Simulation::load_checkpoint(const std::string& path) {
         throw CheckpointError("checkpoint '" + path + "' belongs to scenario '" + hdr.scenario +
                               "', not '" + scenario_ + "'");
     const CheckpointHeader h = read_checkpoint(path, *world_);
+    initialized_ = true;
     step_ = h.step;
     time_ = h.time;
 }
@@ -112,6 +123,8 @@ RunStatus Simulation::run(const RunOptions& opt) {
     const fs::path dir = opt.out_dir;
     if (!opt.restart.empty())
         load_checkpoint(opt.restart);
+    else
+        initialize();
     std::unique_ptr<CsvSeries> csv;
     if (files) {
         fs::create_directories(dir / "vtk");

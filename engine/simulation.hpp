@@ -66,6 +66,21 @@ public:
         sync_hooks_.push_back(std::move(f));
     }
 
+    // The scene's initial state (a poured and settled bed, the gas switched on, a cached
+    // fluidized bed), made on first use instead of in the scenario's build(): `graph` never pays
+    // for it, and a restart replaces it by the checkpoint without making it. run() calls it
+    // unless it restarts; step() calls it if nobody has.
+    void set_initial_state(std::function<void(Simulation&)> f) { initial_state_ = std::move(f); }
+
+    [[nodiscard]] const std::function<void(Simulation&)>& initial_state() const noexcept {
+        return initial_state_;
+    }
+
+    // Makes the initial state once (no-op after a checkpoint was loaded).
+    void initialize();
+
+    [[nodiscard]] bool initialized() const noexcept { return initialized_; }
+
     // Called once after the last step (analysis, reports).
     void add_finish_hook(std::function<void(Simulation&, const std::string& out_dir)> f) {
         finish_hooks_.push_back(std::move(f));
@@ -116,9 +131,11 @@ private:
     std::int64_t step_ = 0;
     double time_ = 0.0;
     bool prepared_ = false;
+    bool initialized_ = false;
     bool stop_requested_ = false;
     double updates_done_ = 0.0;
     std::function<double(World&)> updates_;
+    std::function<void(Simulation&)> initial_state_;
     std::vector<Probe> probes_;
     std::vector<std::function<void(World&, std::int64_t)>> sync_hooks_;
     std::vector<std::function<void(Simulation&, const std::string&)>> finish_hooks_;

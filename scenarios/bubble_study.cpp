@@ -31,16 +31,21 @@
 #include "systems/bubbles/bubble_analysis.hpp"
 #include "systems/species/species_setup.hpp"
 
+#include <spdlog/fmt/fmt.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <memory>
+#include <sstream>
 
 namespace fb {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 struct CaseDefaults {
     const char* scenario;
@@ -102,6 +107,60 @@ std::vector<ParamSpec> case_params(const CaseDefaults& c) {
             q.help = "0: fluidize.time + inject.duration + rise.time; else stop there";
     p.insert(p.end(), r.begin(), r.end());
     return p;
+}
+
+// Parameters that act only from t0 on (or not on the state at all): cases that differ only in
+// these share the fluidized bed at t0.
+bool acts_after_t0(const std::string& key) {
+    for (const char* k : {"inject.velocity", "inject.duration", "run.end_time", "prepare.cache",
+                          "species.diffusivity_factor", "bubbles.u_mf", "bubbles.eps_mf",
+                          "fluidize.check_time"})
+        if (key == k)
+            return true;
+    return key.starts_with("rise.") || key.starts_with("output.");
+}
+
+// The fluidized bed at t0 = fluidize.time, cached beside the settled beds (prepare.cache): the
+// first run of a class writes it when it reaches t0, every later case with the same bed, gas and
+// analysis parameters loads it and starts there. The nozzle schedule of the running case replaces
+// the cached one (it is the same up to t0; it differs after). A run from the cache is
+// bit-identical to one that fluidized itself (tests/scenarios checks it), as a restart is.
+void cache_fluidized_bed(Simulation& sim, const CaseDefaults& c, const ParamSet& p, double t0,
+                         double dt) {
+    const std::string dir = fluidized::cache_dir(p);
+    if (dir.empty() || !(t0 > 0))
+        return;
+    std::string key = std::string(c.scenario) + "\n";
+    for (const auto& spec : p.specs())
+        if (!acts_after_t0(spec.key))
+            key += spec.key + "=" + p.str(spec.key) + "\n";
+    const fs::path file = fs::path(dir) / fmt::format("{}-fluidized-{:016x}.ckpt", c.scenario,
+                                                      fluidized::hash_text(key));
+    auto make = sim.initial_state();
+    sim.set_initial_state([make, file](Simulation& s) {
+        if (!fs::exists(file)) {
+            make(s);
+            return;
+        }
+        World& wd = s.world();
+        std::stringstream keep;
+        wd.get<gas::GasBoundary>().save(keep);
+        s.load_checkpoint(file.string());
+        wd.get<gas::GasBoundary>().load(keep);
+        spdlog::info("prepare: fluidized bed loaded from {} (t = {:.4f} s, {} particles)",
+                     file.string(), s.time(), wd.particles().size());
+    });
+    const std::int64_t n0 = steps_for(t0, dt);
+    Simulation* sp = &sim;
+    // Added last, so every other sync hook of the step has run: the state written is the state
+    // the straight run continues from.
+    sim.add_sync_hook([sp, file, n0](World&, std::int64_t) {
+        if (sp->step_index() != n0 || fs::exists(file))
+            return;
+        fs::create_directories(file.parent_path());
+        sp->write_checkpoint(file.string());
+        spdlog::info("fluidize: fluidized bed cached as {}", file.string());
+    });
 }
 
 std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p) {
@@ -168,8 +227,8 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
 
     // Stage log and the stop after eruption (sync point, after the analysis of the step).
     struct StageState {
-        bool fluidized = false, injected = false;
-        double dp0 = 0, h0 = 0, stop_at = -1;
+        bool started = false, fluidized = false, injected = false;
+        double dp0 = 0, h0 = 0, t_ref = 0, stop_at = -1;
     };
     auto st = std::make_shared<StageState>();
     Simulation* s = sim.get();
@@ -179,19 +238,30 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
     const double dt = p.real("run.dt");
     sim->add_sync_hook([s, st, t0, t_inj, check, stop_on, after, dt](World& wd, std::int64_t) {
         const double t = s->time();
+        if (!st->started) { // the first step of this process: a fresh run, a restart or the cache
+            st->started = true;
+            const double t_start = t - dt;
+            st->fluidized = t_start >= t0 - 0.5 * dt; // logged by the run that reached t0
+            st->injected = t_start >= t0 + t_inj - 0.5 * dt;
+        }
         if (!st->fluidized && t0 > 0 && t >= t0 - check - 0.5 * dt && st->dp0 == 0) {
             st->dp0 = fluidized::bed_pressure_drop(wd);
             st->h0 = bed_stats(wd).height;
+            st->t_ref = t;
         }
         if (!st->fluidized && t >= t0 - 0.5 * dt) {
             st->fluidized = true;
             const double dp = fluidized::bed_pressure_drop(wd), h = bed_stats(wd).height;
+            // No reference values when the run started at or after t0 - check (restart, cache).
+            const std::string change =
+                st->dp0 != 0 && st->h0 > 0
+                    ? fmt::format("change over the last {:.4f} s: dp {:+.2f} %, height {:+.2f} %",
+                                  t - st->t_ref, 100 * (dp - st->dp0) / st->dp0,
+                                  100 * (h - st->h0) / st->h0)
+                    : std::string("change: not measured (this run started at t0)");
             spdlog::info("fluidize: t = {:.4f} s | dp {:.2f} Pa (W/A {:.2f} Pa) | bed height {:.5f} "
-                         "m | change over the last {:.3f} s: dp {:+.2f} %, height {:+.2f} % | "
-                         "inject: nozzle to CO2",
-                         t, dp, fluidized::bed_weight_per_area(wd), h, check,
-                         st->dp0 != 0 ? 100 * (dp - st->dp0) / st->dp0 : 0.0,
-                         st->h0 > 0 ? 100 * (h - st->h0) / st->h0 : 0.0);
+                         "m | {} | inject: nozzle to CO2",
+                         t, dp, fluidized::bed_weight_per_area(wd), h, change);
         }
         if (!st->injected && t >= t0 + t_inj - 0.5 * dt) {
             st->injected = true;
@@ -223,6 +293,7 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
         if (!dir.empty())
             spdlog::info("analyse: the report is `fluidbed report {}`", dir);
     });
+    cache_fluidized_bed(*sim, c, p, t0, dt);
     return sim;
 }
 

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -93,7 +94,7 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                 "output.checkpoint_interval=0"};
     const ParamSet sp = resolve_params(settle, src);
     auto sim = settle.build(sp);
-    const std::string cache = p.text("prepare.cache");
+    const std::string cache = cache_dir(p);
     fs::path file;
     if (!cache.empty()) {
         char key[32];
@@ -149,6 +150,27 @@ double row_mean(const Grid& g, const double* f, int k) {
 }
 } // namespace
 
+std::string cache_dir(const ParamSet& p) {
+    const std::string v = p.text("prepare.cache");
+    if (v == "none" || v.empty())
+        return {};
+    if (v != "auto")
+        return v;
+    auto env = [](const char* k) {
+        const char* e = std::getenv(k);
+        return std::string(e ? e : "");
+    };
+    if (!env("FLUIDBED_CACHE").empty())
+        return env("FLUIDBED_CACHE");
+    if (!env("XDG_CACHE_HOME").empty())
+        return (fs::path(env("XDG_CACHE_HOME")) / "fluidbed").string();
+    if (!env("HOME").empty())
+        return (fs::path(env("HOME")) / ".cache" / "fluidbed").string();
+    return {};
+}
+
+std::uint64_t hash_text(const std::string& s) { return fnv1a(s); }
+
 const ParticleClass& particle_class(const std::string& name) {
     if (name == geldart_b.name)
         return geldart_b;
@@ -176,9 +198,11 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
         real_param("prepare.min_time", 0.03, "s", 0, 100, "no rest check before this time"),
         real_param("prepare.ke_ratio", 1e-6, "-", 0, 1,
                    "at rest when kinetic energy per particle < ke_ratio x m g d"),
-        text_param("prepare.cache", "",
-                   "folder of settled-bed checkpoints keyed by the bed parameters: reused when "
-                   "present, written when not (empty: settle every time)"),
+        text_param("prepare.cache", "auto",
+                   "folder of prepared-bed checkpoints (settled; fluidized for the bubble cases) "
+                   "keyed by a hash of the parameters that make them: reused when present, "
+                   "written when not. auto: $FLUIDBED_CACHE, else $XDG_CACHE_HOME/fluidbed, else "
+                   "~/.cache/fluidbed; none: prepare every time"),
         real_param("dem.skin", 0.2, "-", 0.01, 2, "Verlet skin as a multiple of d_max"),
         int_param("dem.sort_interval", 200, 0, 100'000'000,
                   "gas steps between spatial sorts of the particles (0: never)"),
@@ -338,29 +362,32 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     }
     const auto contact = dem::contact_law_by_name("cundall-strack-1979", "contact.law");
 
-    // prepare: the settled bed (may take a while; everything above validated first).
-    prepare_bed(w, p, c, g);
-
-    // Gas on: porosity of the settled bed, gas at rest at the outlet pressure.
-    {
-        auto x = w.particles().cspan<Position>();
-        auto sf = w.span<coupling::SolidDragForce>();
+    w.emplace<GasMassBudget>();
+    // prepare: the settled bed, then the gas switched on over it. It runs on first use (run(),
+    // bench, step()), not here: `graph` needs only the composition, and a restart loads the
+    // state instead of making it (see Simulation::set_initial_state).
+    sim->set_initial_state([p, &c, g](Simulation& s) {
+        World& wd = s.world();
+        prepare_bed(wd, p, c, g);
+        // Gas on: porosity of the settled bed, gas at rest at the outlet pressure.
+        auto x = wd.particles().cspan<Position>();
+        auto sf = wd.span<coupling::SolidDragForce>();
         coupling::MappingInput in{{x.comp(0), x.comp(1), x.comp(2)},
-                                  w.particles().cspan<Diameter>().comp(0),
+                                  wd.particles().cspan<Diameter>().comp(0),
                                   {nullptr, nullptr, nullptr},
                                   nullptr,
                                   x.size()};
-        coupling::MappingOutput out{w.span<gas::VolumeFraction>().comp(0),
+        coupling::MappingOutput out{wd.span<gas::VolumeFraction>().comp(0),
                                     {sf.comp(0), sf.comp(1), sf.comp(2)},
-                                    w.span<coupling::SolidDragCoef>().comp(0)};
-        if (!coupling::map_particles_to_cells(g, in, out, w.get<coupling::PorosityLimits>()))
+                                    wd.span<coupling::SolidDragCoef>().comp(0)};
+        if (!coupling::map_particles_to_cells(g, in, out, wd.get<coupling::PorosityLimits>()))
             throw PhysicsError(0, "prepare", "eps_g",
                                "the settled bed is over-packed (porosity clamp failed)");
-        gas::sync_gas_state(w);
-    }
-    auto& budget = w.emplace<GasMassBudget>();
-    budget.initial = gas_mass(w);
-    budget.initialized = true;
+        gas::sync_gas_state(wd);
+        auto& budget = wd.get<GasMassBudget>();
+        budget.initial = gas_mass(wd);
+        budget.initialized = true;
+    });
 
     auto& sch = sim->schedule();
     sch.add<coupling::PorosityMap>();

@@ -7,8 +7,10 @@
 //   prepare  - the bed is poured layer by layer (bed_builder) and settled without gas by an
 //              in-process settle-bed simulation (same particles, materials, seed, particle step),
 //              or loaded from a cached settle-bed checkpoint keyed by a hash of those parameters
-//              (prepare.cache); its particle state (every particle column and the contact
-//              history) is copied into the coupled world by copy_particle_state();
+//              (prepare.cache, on by default); its particle state (every particle column and the
+//              contact history) is copied into the coupled world by copy_particle_state(). This
+//              is the simulation's initial state (Simulation::set_initial_state): it is made on
+//              first use, so `graph` never settles a bed and a restart never makes one;
 //   gas on   - t = 0 of the coupled run: eps from the particles, uniform outlet pressure, gas at
 //              rest, then the inlet schedule of the scene (background, levels or nozzle pulse).
 //
@@ -43,6 +45,13 @@ struct ParticleClass {
 };
 
 [[nodiscard]] const ParticleClass& particle_class(const std::string& name);
+
+// The folder of prepared-bed checkpoints named by prepare.cache ("auto": $FLUIDBED_CACHE, else
+// $XDG_CACHE_HOME/fluidbed, else ~/.cache/fluidbed); empty when caching is off ("none").
+[[nodiscard]] std::string cache_dir(const ParamSet& p);
+
+// FNV-1a of a text: the cache key of a prepared state is the hash of the parameters that make it.
+[[nodiscard]] std::uint64_t hash_text(const std::string& s);
 
 // Parameters shared by the coupled scenes (grid, particles, prepare, DEM, coupling, gas). The
 // defaults are those of `cls` on `grid`.

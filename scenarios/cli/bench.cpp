@@ -50,6 +50,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     ro.threads = opt.threads;
     ro.quiet = true;
     sim->prepare(ro);
+    sim->initialize(); // the scene's prepare stage (a settled bed, maybe cached): not timed
     for (std::int64_t i = 0; i < opt.warmup; ++i)
         sim->step();
     sim->schedule().reset_timings();

@@ -1,0 +1,41 @@
+# The prepare stage's cache (prepare.cache): the first smoke run of geldart-b-bubble settles the
+# bed and writes the settled and the fluidized (t0) checkpoints; a second run loads the fluidized
+# bed and must end bit-identical to the first (the final VTK snapshots of cells and particles);
+# a third case with another injection velocity must reuse the same fluidized bed. Then a run with
+# prepare.cache=none must neither read nor write the cache.
+set(dir ${CMAKE_CURRENT_BINARY_DIR}/cli_prepare_cache)
+file(REMOVE_RECURSE ${dir})
+set(ENV{FLUIDBED_CACHE} ${dir}/cache)
+set(common run geldart-b-bubble --preset smoke --set output.vtk_interval=0.029)
+function(fb_run out expect)
+  execute_process(COMMAND ${FB} ${common} ${ARGN} --out ${dir}/${out}
+                  RESULT_VARIABLE rc ERROR_VARIABLE log OUTPUT_VARIABLE log_out)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "fluidbed ${common} ${ARGN} failed with ${rc}:\n${log}")
+  endif()
+  if(NOT log MATCHES "${expect}")
+    message(FATAL_ERROR "run '${out}': expected '${expect}' in the log:\n${log}")
+  endif()
+endfunction()
+fb_run(first "fluidized bed cached as")
+fb_run(second "fluidized bed loaded from")
+fb_run(third "fluidized bed loaded from" --set inject.velocity=2)
+foreach(f cells_000002900.vtk particles_000002900.vtk)
+  file(SHA256 ${dir}/first/vtk/${f} ha)
+  file(SHA256 ${dir}/second/vtk/${f} hb)
+  if(NOT ha STREQUAL hb)
+    message(FATAL_ERROR "${f}: the run from the cached fluidized bed differs from the straight run")
+  endif()
+endforeach()
+file(SHA256 ${dir}/first/vtk/cells_000002900.vtk ha)
+file(SHA256 ${dir}/third/vtk/cells_000002900.vtk hc)
+if(ha STREQUAL hc)
+  message(FATAL_ERROR "inject.velocity=2 gave the same gas field as 3 m/s: the cached nozzle schedule leaked")
+endif()
+file(GLOB before ${dir}/cache/*)
+file(REMOVE_RECURSE ${dir}/cache)
+execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_time=0.002
+                        --out ${dir}/none RESULT_VARIABLE rc ERROR_VARIABLE log)
+if(NOT rc EQUAL 0 OR log MATCHES "cached as|loaded from" OR EXISTS ${dir}/cache)
+  message(FATAL_ERROR "prepare.cache=none touched the cache (rc ${rc}):\n${log}")
+endif()
