@@ -24,3 +24,4 @@ set_tests_properties(cli_graph_no_prepare PROPERTIES LABELS unit PASS_REGULAR_EX
   FAIL_REGULAR_EXPRESSION "prepare:")
 add_test(NAME cli_sigint COMMAND ${CMAKE_COMMAND} -DFB=${fb_cli} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_sigint.cmake)
 set_tests_properties(cli_sigint PROPERTIES LABELS scenario)
+fb_use_test_cache()
