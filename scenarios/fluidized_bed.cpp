@@ -107,8 +107,12 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
         spdlog::info("prepare: settled bed loaded from {} ({} particles)", file.string(),
                      sim->world().particles().size());
     } else {
+        spdlog::info("prepare: settling {} particles without gas, at most {} s of simulated "
+                     "time (earlier when at rest){}",
+                     sim->world().particles().size(), p.real("prepare.max_time"),
+                     file.empty() ? "" : "; cached for the next run as " + file.string());
         RunOptions opt;
-        opt.quiet = true;
+        opt.progress_seconds = 30; // a large bed settles for minutes: show that it is moving
         sim->run(opt);
         const BedStats b = bed_stats(sim->world());
         spdlog::info("prepare: bed of {} particles settled in {:.4f} s: height {:.5f} m, porosity "
