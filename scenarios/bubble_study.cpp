@@ -291,7 +291,9 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
                          std::max(b.initial[0] + b.injected[0], 1e-300),
                      fluidized::gas_mass_balance(wd), fluidized::max_overlap_ratio(wd));
         if (!dir.empty())
-            spdlog::info("analyse: the report is `fluidbed report {}`", dir);
+            spdlog::info("analyse: bubble files written to {} (`fluidbed run` ends with the "
+                         "report; `fluidbed report {}` remakes it)",
+                         dir, dir);
     });
     cache_fluidized_bed(*sim, c, p, t0, dt);
     return sim;

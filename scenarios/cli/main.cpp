@@ -94,6 +94,11 @@ int cmd_run(const std::string& name, ParamSources src, RunOptions opt, bool over
     spdlog::info("{} at step {}, t = {} s; checkpoint {}",
                  st == RunStatus::finished ? "finished" : "interrupted", sim->step_index(),
                  sim->time(), (dir / "checkpoints" / "latest.ckpt").string());
+    // analyse: a scene with the bubble analysis ends with its report (also `fluidbed report`).
+    if (st == RunStatus::finished && fs::exists(dir / "bubble_analysis.toml")) {
+        const auto r = cli::write_report(dir.string());
+        spdlog::info("report: {} and {}", r.markdown, r.html);
+    }
     return st == RunStatus::finished ? 0 : 130;
 }
 
