@@ -130,7 +130,7 @@ void cache_fluidized_bed(Simulation& sim, const CaseDefaults& c, const ParamSet&
     const std::string dir = fluidized::cache_dir(p);
     if (dir.empty() || !(t0 > 0))
         return;
-    std::string key = std::string(c.scenario) + "\n";
+    std::string key = fluidized::build_stamp() + "\n" + c.scenario + "\n";
     for (const auto& spec : p.specs())
         if (!acts_after_t0(spec.key))
             key += spec.key + "=" + p.str(spec.key) + "\n";

@@ -31,6 +31,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <numbers>
 #include <sstream>
@@ -99,7 +101,7 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
     if (!cache.empty()) {
         char key[32];
         std::snprintf(key, sizeof key, "%016llx",
-                      static_cast<unsigned long long>(fnv1a(sp.to_toml())));
+                      static_cast<unsigned long long>(fnv1a(build_stamp() + sp.to_toml())));
         file = fs::path(cache) / (c.name + "-" + key + ".ckpt");
     }
     if (!file.empty() && fs::exists(file)) {
@@ -174,6 +176,19 @@ std::string cache_dir(const ParamSet& p) {
 }
 
 std::uint64_t hash_text(const std::string& s) { return fnv1a(s); }
+
+std::string build_stamp() {
+    // The program's own bytes: a bed prepared by another build (another DEM or gas code, or a
+    // changed checkpoint layout) is never reused. Read once per process (a few MB).
+    static const std::string stamp = [] {
+        std::ifstream in("/proc/self/exe", std::ios::binary);
+        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        char b[32];
+        std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(fnv1a(bytes)));
+        return std::string(b);
+    }();
+    return stamp;
+}
 
 const ParticleClass& particle_class(const std::string& name) {
     if (name == geldart_b.name)
