@@ -35,6 +35,7 @@ struct PorosityLimits {
     int max_sweeps = 50;
     double moved = 0.0;  // last mapping
     int sweeps = 0;      // last mapping
+    std::size_t non_finite = 0; // particles with a non-finite position in the last mapping
 };
 
 } // namespace fb::coupling

@@ -38,8 +38,12 @@ public:
     }
 
     void raw(const void* p, std::size_t n) {
-        const auto* c = static_cast<const char*>(p);
-        buf_.insert(buf_.end(), c, c + n);
+        // resize + memcpy, not insert: g++ 12 -O3 flags insert into an empty vector as a
+        // stringop-overflow (a false positive that -Werror turns into a failed build).
+        const std::size_t at = buf_.size();
+        buf_.resize(at + n);
+        if (n)
+            std::memcpy(buf_.data() + at, p, n);
     }
 
     std::vector<char>& buffer() { return buf_; }
@@ -238,6 +242,13 @@ CheckpointHeader read_checkpoint(const std::string& path, World& world) {
                                   "' is not part of this scenario");
         std::istringstream is(blob, std::ios::binary);
         res->load(is);
+        // A blob read short or long means another layout of this resource (another build): refuse
+        // it by name instead of running on misread state.
+        if (!is || is.peek() != std::char_traits<char>::eof())
+            throw CheckpointError("checkpoint '" + path + "': resource '" + name +
+                                  "' has another layout than this build's (" +
+                                  std::to_string(blob.size()) + " bytes; written by another "
+                                  "version of fluidbed?)");
     }
     return h;
 }

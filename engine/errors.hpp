@@ -36,6 +36,13 @@ public:
     using std::runtime_error::runtime_error;
 };
 
+// Ctrl-C before the run proper began (while a bed was being prepared): nothing half-made is
+// kept, cached or checkpointed.
+class Interrupted : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
 // The simulation became unphysical (NaN, overlap too large, CFL violated, mass not conserved).
 class PhysicsError : public std::runtime_error {
 public:

@@ -115,7 +115,9 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                      file.empty() ? "" : "; cached for the next run as " + file.string());
         RunOptions opt;
         opt.progress_seconds = 30; // a large bed settles for minutes: show that it is moving
-        sim->run(opt);
+        if (sim->run(opt) == RunStatus::interrupted)
+            throw Interrupted("interrupted while settling the bed (prepare): nothing was cached "
+                              "or checkpointed; run again to start over");
         const BedStats b = bed_stats(sim->world());
         spdlog::info("prepare: bed of {} particles settled in {:.4f} s: height {:.5f} m, porosity "
                      "{:.4f}, kinetic energy per particle {:.3e} J",
@@ -350,7 +352,20 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     ds.overlap_limit = p.real("dem.overlap_limit");
     const double d_min = c.d_sigma > 0 ? c.d_min : c.d_mean;
     const double m_min = c.density * std::numbers::pi / 6 * std::pow(d_min, 3);
-    dem::check_particle_step(ds.materials, m_min, dt_p, "coupling.substeps");
+    try {
+        dem::check_particle_step(ds.materials, m_min, dt_p, "coupling.substeps");
+    } catch (const ConfigError&) {
+        // Say it in the user's terms: how many sub-steps this gas step needs.
+        const double t_c = dem::check_particle_step(ds.materials, m_min, 1e-300, "coupling.substeps");
+        const double need = std::ceil(p.real("run.dt") / (t_c / 10) * (1 - 1e-12));
+        char allowed[256];
+        std::snprintf(allowed, sizeof allowed,
+                      "at least %.0f with run.dt = %s s: the particle step run.dt / "
+                      "coupling.substeps must be at most t_c/10 = %.4g s (collision time t_c = "
+                      "%.4g s of the lightest pair)",
+                      need, p.str("run.dt").c_str(), t_c / 10, t_c);
+        throw ConfigError("coupling.substeps", p.str("coupling.substeps"), allowed);
+    }
     dem::install(w, ds);
     coupling::setup_coupling(w);
 

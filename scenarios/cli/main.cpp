@@ -189,6 +189,9 @@ int main(int argc, char** argv) {
     } catch (const CheckpointError& e) {
         spdlog::error("{}", e.what());
         return 3;
+    } catch (const Interrupted& e) {
+        spdlog::warn("{}", e.what());
+        return 130;
     } catch (const PhysicsError& e) {
         // Already logged by the run loop with the checkpoint kept.
         std::cerr << "fluidbed: unstable run: " << e.what() << '\n';

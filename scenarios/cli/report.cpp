@@ -150,7 +150,98 @@ double window_mean(const std::vector<double>& v, const Window& w) {
     return n ? s / n : nan;
 }
 
+// Window means of the two parts of d(C_b V_b)/dt = V_b dC_b/dt + C_b dV_b/dt.
+std::string split_text(const LocalKbe& L) {
+    double dn = 0, vc = 0, cv = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < L.t.size(); ++i)
+        if (L.in_window[i]) {
+            dn += L.dn_dt[i];
+            vc += L.v_dc_dt[i];
+            cv += L.c_dv_dt[i];
+            ++n;
+        }
+    if (n == 0)
+        return "n/a (no sample with both neighbours in the window)";
+    return "mean " + fmt(dn / n) + " = V_b dC_b/dt " + fmt(vc / n) + " + C_b dV_b/dt " + fmt(cv / n);
+}
+
+// series.csv of the run: header names (units cut off at " [") and rows of numbers.
+struct Series {
+    std::vector<std::string> names, units;
+    std::vector<std::vector<double>> rows;
+
+    [[nodiscard]] int col(const std::string& n) const {
+        for (std::size_t i = 0; i < names.size(); ++i)
+            if (names[i] == n)
+                return static_cast<int>(i);
+        return -1;
+    }
+};
+
+Series read_series(const fs::path& p) {
+    Series s;
+    std::ifstream in(p);
+    std::string line;
+    if (!std::getline(in, line))
+        return s;
+    std::stringstream hs(line);
+    std::string h;
+    while (std::getline(hs, h, ',')) {
+        const auto b = h.find(" [");
+        s.names.push_back(h.substr(0, b));
+        s.units.push_back(b == std::string::npos ? "" : h.substr(b + 1));
+    }
+    while (std::getline(in, line)) {
+        if (line.empty())
+            continue;
+        std::vector<double> r;
+        std::stringstream ls(line);
+        std::string v;
+        while (std::getline(ls, v, ','))
+            r.push_back(std::strtod(v.c_str(), nullptr));
+        if (r.size() == s.names.size())
+            s.rows.push_back(std::move(r));
+    }
+    return s;
+}
+
 } // namespace
+
+TracerBudgetRow tracer_budget(const std::string& series_csv, const std::string& species) {
+    TracerBudgetRow b;
+    b.species = species;
+    const Series s = read_series(series_csv);
+    const int ci = s.col(species + "_injected"), cn = s.col(species + "_inside"),
+              co = s.col(species + "_out"), cb = s.col(species + "_balance"), ct = s.col("time");
+    if (ci < 0 || cn < 0 || co < 0 || s.rows.empty())
+        return b;
+    b.found = true;
+    const auto& first = s.rows.front();
+    const auto& last = s.rows.back();
+    // At the first sample nothing has been injected or left yet (injected = out = 0 there in a
+    // run from t = 0), so what is inside is the initial content.
+    b.t_first = ct >= 0 ? first[ct] : nan;
+    b.t_last = ct >= 0 ? last[ct] : nan;
+    b.initial = first[cn] - first[ci] + first[co];
+    b.injected = last[ci];
+    b.inside = last[cn];
+    b.out = last[co];
+    b.residual = b.initial + b.injected - b.inside - b.out;
+    b.relative = b.residual / std::max(std::abs(b.initial + b.injected), 1e-300);
+    b.probe_relative = cb >= 0 ? last[cb] : nan;
+    return b;
+}
+
+std::vector<std::string> tracer_species(const std::string& series_csv) {
+    std::vector<std::string> out;
+    const Series s = read_series(series_csv);
+    const std::string suffix = "_injected";
+    for (const auto& n : s.names)
+        if (n.size() > suffix.size() && n.compare(n.size() - suffix.size(), suffix.size(), suffix) == 0)
+            out.push_back(n.substr(0, n.size() - suffix.size()));
+    return out;
+}
 
 ReportResult write_report(const std::string& run_dir) {
     const fs::path dir = run_dir;
@@ -240,6 +331,70 @@ ReportResult write_report(const std::string& run_dir) {
         }
     };
 
+    // Tracer budget of the whole domain from the run's probes (SPEC.md §4: injected, in the
+    // bed, left through the outlet; they must add up).
+    doc.push_back({Block::heading, "## Tracer budget", "", {}});
+    const fs::path series = dir / "series.csv";
+    const auto species = fs::exists(series) ? tracer_species(series.string())
+                                            : std::vector<std::string>{};
+    if (species.empty()) {
+        doc.push_back({Block::para,
+                       "No tracer budget: the run directory has no series.csv with the columns "
+                       "<species>_injected [kg], <species>_inside [kg], <species>_out [kg] "
+                       "(species::add_tracer_probes).",
+                       "", {}});
+    }
+    for (const auto& sp : species) {
+        const TracerBudgetRow b = tracer_budget(series.string(), sp);
+        if (!b.found)
+            continue;
+        ++res.budgets;
+        // Amounts in mol for the analysed tracer, whose molar mass the analysis recorded.
+        const bool mol = species.size() == 1 && meta.tracer_molar_mass > 0;
+        auto row = [&](const std::string& q, double kg) {
+            std::vector<std::string> r{q, fmt(kg, "%.6e")};
+            if (mol)
+                r.push_back(fmt(kg / meta.tracer_molar_mass, "%.6e"));
+            return r;
+        };
+        std::vector<std::vector<std::string>> t{{"quantity", "mass [kg]"}};
+        if (mol)
+            t[0].push_back("amount [mol]");
+        t.push_back(row("initial, in the domain at t = " + fmt(b.t_first) + " s", b.initial));
+        t.push_back(row("injected through the inlets", b.injected));
+        t.push_back(row("in the domain at t = " + fmt(b.t_last) + " s", b.inside));
+        t.push_back(row("left through the outlets", b.out));
+        t.push_back(row("balance: initial + injected - inside - out", b.residual));
+        auto ratio = [&](const std::string& q, double v) {
+            std::vector<std::string> r{q, fmt(v, "%.3e")};
+            if (mol)
+                r.push_back("");
+            return r;
+        };
+        t.push_back(ratio("balance / (initial + injected)", b.relative));
+        if (std::isfinite(b.probe_relative))
+            t.push_back(ratio("balance / (initial + injected), the run's own probe", b.probe_relative));
+        doc.push_back({Block::para, "Tracer " + sp + " (series.csv, first and last sample):", "", {}});
+        doc.push_back({Block::table, "", "", t});
+        const Series sr = read_series(series);
+        const int ct = sr.col("time"), ci = sr.col(sp + "_injected"), cn = sr.col(sp + "_inside"),
+                  co = sr.col(sp + "_out");
+        if (ct >= 0) {
+            plot::Series a{"injected", {}, {}, "lines"}, n{"in the domain", {}, {}, "lines"},
+                o{"left through the outlets", {}, {}, "lines"};
+            for (const auto& r : sr.rows) {
+                a.x.push_back(r[ct]);
+                a.y.push_back(r[ci]);
+                n.x.push_back(r[ct]);
+                n.y.push_back(r[cn]);
+                o.x.push_back(r[ct]);
+                o.y.push_back(r[co]);
+            }
+            add_plot("budget_" + sp, {"Tracer budget, " + sp, "t [s]", "mass [kg]", {a, n, o}, false},
+                     "tracer budget of " + sp + " over time");
+        }
+    }
+
     // Tracer bookkeeping over the analysed block.
     {
         plot::Spec sp{"Tracer in the analysed block", "t [s]", "tracer [mol]", {}, false};
@@ -252,7 +407,13 @@ ReportResult write_report(const std::string& run_dir) {
                 b.y.push_back(s.tracer_all);
             }
         sp.series = {a, b};
-        doc.push_back({Block::heading, "## Tracer", "", {}});
+        doc.push_back({Block::heading, "## Tracer in the analysed " +
+                                           std::string(meta.planar() ? "plane" : "block"),
+                       "", {}});
+        doc.push_back({Block::para,
+                       "Sum of 1000 C eps V over the cells the bubble analysis sees (" + meta.mode +
+                           "): below the bed surface, and with the freeboard.",
+                       "", {}});
         add_plot("tracer", sp, "tracer in the bed and in the whole block");
     }
 
@@ -271,7 +432,15 @@ ReportResult write_report(const std::string& run_dir) {
         const auto fit = integral_fit(s, w, meta.planar() ? 2.0 : 3.0);
         const auto loc = local_kbe(s, w);
         const auto u = rise_velocity(s);
-        const double d_b = window_mean(s.d_b, w), u_b = window_mean(u, w);
+        // D_b and U_b for the correlations: means over the window, or over the whole track
+        // when the window is empty (a bubble at the surface as soon as it detaches).
+        Window avg = w;
+        if (w.size() == 0) {
+            avg.begin = 0;
+            avg.end = s.size();
+        }
+        const double d_b = window_mean(s.d_b, avg), u_b = window_mean(u, avg);
+        const std::string avg_over = w.size() ? "window" : "whole track (empty window)";
         std::map<std::string, int> ev;
         std::string ev_text;
         for (const auto& e : rec.events)
@@ -291,14 +460,16 @@ ReportResult write_report(const std::string& run_dir) {
                         {"window [s]", fmt(fit.t_begin) + " .. " + fmt(fit.t_end) + " (" +
                                            std::to_string(w.size()) + " samples, ended by " +
                                            w.ended_by + ")"},
-                        {"mean D_b in window [m]", fmt(d_b)},
-                        {"mean U_b in window [m/s]", fmt(u_b)},
-                        {"integral fit R^2", fmt(fit.r2)}}});
+                        {"mean D_b over the " + avg_over + " [m]", fmt(d_b)},
+                        {"mean U_b over the " + avg_over + " [m/s]", fmt(u_b)},
+                        {"integral fit R^2", fmt(fit.r2)},
+                        {"d(C_b V_b)/dt over the window [mol/s]", split_text(loc)}}});
 
         plot::Spec pd{"Bubble diameter, " + tag, "t [s]", "D_b [m]", {{"D_b", s.t, s.d_b}}, false};
         add_plot("d_b_" + fmt(thr_v), pd, "D_b(t), " + tag);
         plot::Spec pc{"Concentrations, " + tag, "t [s]", "C [mol/L]", {}, false};
         pc.series.push_back({"C_b", s.t, s.c_b});
+        pc.series.push_back({"spatial std-dev of C in the bubble", s.t, s.c_b_std});
         pc.series.push_back({"C_e (bulk)", s.t, s.c_e});
         for (std::size_t c = 0; c < s.c_cloud.size() && c < rec.cloud_fractions.size(); ++c)
             pc.series.push_back({"C_cloud " + fmt(100 * rec.cloud_fractions[c]) + " %", s.t, s.c_cloud[c]});
@@ -358,7 +529,9 @@ ReportResult write_report(const std::string& run_dir) {
     doc.push_back({Block::heading, "## K_be: simulation and correlations", "", {}});
     doc.push_back({Block::para,
                    "Correlations evaluated at the mean D_b and the mean centred rise velocity U_b "
-                   "of the main bubble over the fit window, with U_mf, D, eps_mf and f_w above.",
+                   "of the main bubble over the fit window (over its whole track when the window "
+                   "is empty, as stated with each bubble above), with U_mf, D, eps_mf and f_w "
+                   "above.",
                    "", {}});
     doc.push_back({Block::table, "", "", ktable});
 

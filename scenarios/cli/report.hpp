@@ -3,8 +3,11 @@
 // of systems/bubbles/bubble_io.hpp and pictures/) and writes report.md and report.html beside
 // them, with the parameters, the pictures, plots of D_b(t), C_b(t), C_e(t) and the K_be fits
 // (report/*.png through gnuplot, or .dat + .gp when gnuplot is missing), and the table of
-// simulated K_be beside every correlation of SPEC.md §6 for the same D_b, U_b and U_mf.
+// simulated K_be beside every correlation of SPEC.md §6 for the same D_b, U_b and U_mf, and the
+// tracer budget of the domain (SPEC.md §4) from the run's tracer probes in series.csv.
+#include <limits>
 #include <string>
+#include <vector>
 
 namespace fb::cli {
 
@@ -12,7 +15,28 @@ struct ReportResult {
     std::string markdown, html; // paths written
     int plots = 0;              // PNG plots made (0 without gnuplot)
     int pictures = 0;           // snapshot pictures referenced
+    int budgets = 0;            // tracer budget tables (one per species with probes)
 };
+
+// Tracer budget of one species from series.csv (columns <species>_injected [kg],
+// <species>_inside [kg], <species>_out [kg], <species>_balance [-]), all [kg]:
+//   initial + injected = inside + out,  residual = initial + injected - inside - out.
+// `initial` is what was inside at the first sample less what had been injected and plus what
+// had left by then (both 0 at t = 0).
+struct TracerBudgetRow {
+    static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+    std::string species;
+    bool found = false;
+    double t_first = nan, t_last = nan; // [s]
+    double initial = nan, injected = nan, inside = nan, out = nan, residual = nan;
+    double relative = nan;       // residual / (initial + injected)
+    double probe_relative = nan; // the run's own <species>_balance at the last sample
+};
+
+[[nodiscard]] TracerBudgetRow tracer_budget(const std::string& series_csv,
+                                            const std::string& species);
+// Species with a <species>_injected column, in column order.
+[[nodiscard]] std::vector<std::string> tracer_species(const std::string& series_csv);
 
 // Throws ConfigError when the directory has no bubble analysis.
 ReportResult write_report(const std::string& run_dir);

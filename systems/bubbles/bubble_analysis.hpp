@@ -10,9 +10,10 @@
 // depend on how the species family names its fields.
 //
 // Register it after the step's gas and species updates: it reads their end-of-step values, and
-// its records carry time = ctx.time + ctx.dt. install_bubble_output() adds the finish hook that
-// writes the files (bubble_io.hpp). The records are not checkpointed: a restarted run analyses
-// from the restart on.
+// its records carry time = ctx.time + ctx.dt. install_bubble_output() emplaces the two resources
+// and adds the finish hook that writes the files (bubble_io.hpp). Both resources are
+// checkpointed (the records, and the tracker state with the next analysis time), so a restarted
+// run keeps its bubbles' history and ids and writes the same files as a straight run.
 #include "components/bubble_fields.hpp"
 #include "components/gas_fields.hpp"
 #include "components/grid.hpp"
@@ -42,10 +43,10 @@ class BubbleAnalysis {
 public:
     static constexpr std::string_view name = "bubble_analysis";
     using reads = Reads<Grid, gas::VolumeFraction, gas::Density, MassFraction>;
-    using writes = Writes<BubbleRecords>;
+    using writes = Writes<BubbleRecords, BubbleTrackState>;
 
     explicit BubbleAnalysis(BubbleAnalysisConfig cfg)
-        : cfg_(std::move(cfg)), analyser_(cfg_.settings), next_(cfg_.interval) {
+        : cfg_(std::move(cfg)), analyser_(cfg_.settings) {
         CellBlock probe; // validate() needs to know planar or 3-D
         if (cfg_.mode == SliceMode::full_3d)
             probe.n = {1, 2, 1};
@@ -64,11 +65,16 @@ public:
     template <class V>
     void run(const StepContext& ctx, V& v) {
         const double t_end = ctx.time + ctx.dt;
+        BubbleTrackState& st = v.template get<BubbleTrackState>();
+        if (!st.started) {
+            st.started = true;
+            st.next_time = cfg_.interval;
+        }
         // Due when the end of this step reaches the next multiple of the interval (to a tenth of
         // a step, against round-off in t = n dt).
-        if (t_end + 0.1 * ctx.dt < next_)
+        if (t_end + 0.1 * ctx.dt < st.next_time)
             return;
-        next_ = cfg_.interval * (std::floor((t_end + 0.1 * ctx.dt) / cfg_.interval) + 1);
+        st.next_time = cfg_.interval * (std::floor((t_end + 0.1 * ctx.dt) / cfg_.interval) + 1);
         const Grid& g = v.template get<Grid>();
         auto eps = v.template get<gas::VolumeFraction>();
         auto rho = v.template get<gas::Density>();
@@ -78,14 +84,13 @@ public:
         for (std::size_t c = 0; c < g.cells(); ++c)
             conc_[c] = rho[c] * yc[c] / cfg_.tracer_molar_mass / 1000.0;
         const CellBlock block = gather_block(g, eps.comp(0), conc_.data(), cfg_.mode);
-        analyser_.analyse(block, t_end, v.template get<BubbleRecords>());
+        analyser_.analyse(block, t_end, v.template get<BubbleRecords>(), st);
     }
 
 private:
     BubbleAnalysisConfig cfg_;
     BubbleAnalyser analyser_;
-    double next_; // next analysis time: interval, 2 interval, ...
-    std::vector<double> conc_;
+    std::vector<double> conc_; // scratch, rebuilt every analysis
 };
 
 [[nodiscard]] inline std::string mode_name(SliceMode m) {
@@ -97,13 +102,20 @@ private:
     return "?";
 }
 
-// Emplaces the BubbleRecords resource and a finish hook writing the bubble files into the run
+// Emplaces the BubbleRecords and BubbleTrackState resources (when absent).
+inline void emplace_bubble_resources(World& w) {
+    if (!w.has<BubbleRecords>())
+        w.emplace<BubbleRecords>();
+    if (!w.has<BubbleTrackState>())
+        w.emplace<BubbleTrackState>();
+}
+
+// Emplaces the resources (emplace_bubble_resources) and a finish hook writing the bubble files into the run
 // directory. `meta` carries U_mf, D, eps_mf, f_w for the report; its mode, thresholds and cloud
 // fractions are taken from `cfg`.
 inline void install_bubble_output(Simulation& sim, const BubbleAnalysisConfig& cfg,
                                   AnalysisMeta meta) {
-    if (!sim.world().has<BubbleRecords>())
-        sim.world().emplace<BubbleRecords>();
+    emplace_bubble_resources(sim.world());
     meta.mode = mode_name(cfg.mode);
     meta.thresholds = cfg.settings.thresholds;
     meta.cloud_fractions = cfg.settings.label.cloud_fractions;

@@ -44,10 +44,16 @@ TrackSeries track_series(const std::vector<BubbleRecord>& records,
     return s;
 }
 
-int main_track(const std::vector<BubbleRecord>& records, double threshold) {
+int main_track(const std::vector<BubbleRecord>& records, double threshold,
+               double tracer_fraction) {
+    double c_max = 0;
+    for (const auto& b : records)
+        if (b.threshold == threshold && std::isfinite(b.c_b))
+            c_max = std::max(c_max, b.c_b);
+    const double c_min = c_max > 0 ? tracer_fraction * c_max : -1.0; // -1: every record counts
     std::map<int, int> count;
     for (const auto& b : records)
-        if (b.threshold == threshold && b.id > 0)
+        if (b.threshold == threshold && b.id > 0 && b.c_b >= c_min)
             ++count[b.id];
     int best = 0, n = 0;
     for (const auto& [id, c] : count)

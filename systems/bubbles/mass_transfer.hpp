@@ -46,9 +46,12 @@ struct TrackSeries {
                                        const std::vector<StepSummary>& steps, int id,
                                        double threshold);
 
-// The id with the most records at `threshold` (the injected bubble in a single-bubble run);
-// ties: the lower id. 0 when there is none.
-[[nodiscard]] int main_track(const std::vector<BubbleRecord>& records, double threshold);
+// The bubble a single-bubble run is about: the id with the most records at `threshold` that
+// carry tracer (C_b at least `tracer_fraction` of the largest C_b of any record there), so that
+// bubbles of the fluidization stage, before any tracer is injected, are not taken for it; all
+// records count when none carries tracer. Ties: the lower id. 0 when there is none.
+[[nodiscard]] int main_track(const std::vector<BubbleRecord>& records, double threshold,
+                             double tracer_fraction = 0.01);
 
 // Centred rise velocity of the centroid (one-sided at the ends) [m/s].
 [[nodiscard]] std::vector<double> rise_velocity(const TrackSeries& s);

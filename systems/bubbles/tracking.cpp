@@ -7,25 +7,26 @@
 
 namespace fb::bubbles {
 
-void BubbleTracker::update(double time, double cell_size, const std::vector<int>& label,
-                           std::vector<BubbleRecord>& now, std::vector<BubbleEvent>& events) {
-    const double thr = now.empty() ? (prev_.empty() ? 0.0 : prev_.front().threshold)
+void track(TrackerState& st, double gate_cells, double time, double cell_size,
+           const std::vector<int>& label, std::vector<BubbleRecord>& now,
+           std::vector<BubbleEvent>& events) {
+    const double thr = now.empty() ? (st.prev.empty() ? 0.0 : st.prev.front().threshold)
                                    : now.front().threshold;
     auto event = [&](const char* kind, int id, int other) {
         events.push_back(BubbleEvent{time, thr, kind, id, other});
     };
-    if (!has_prev_ || prev_label_.size() != label.size()) {
+    if (!st.has_prev || st.prev_label.size() != label.size()) {
         for (auto& b : now) {
-            b.id = next_id_++;
+            b.id = st.next_id++;
             event("formed", b.id, 0);
         }
     } else {
-        const std::size_t np = prev_.size(), nn = now.size();
+        const std::size_t np = st.prev.size(), nn = now.size();
         // overlap[(old, new)] in cells; std::map keeps a fixed iteration order.
         std::map<std::pair<int, int>, int> overlap;
         for (std::size_t c = 0; c < label.size(); ++c)
-            if (prev_label_[c] > 0 && label[c] > 0)
-                ++overlap[{prev_label_[c] - 1, label[c] - 1}];
+            if (st.prev_label[c] > 0 && label[c] > 0)
+                ++overlap[{st.prev_label[c] - 1, label[c] - 1}];
         std::vector<int> heir(np, -1), heir_ov(np, 0);
         std::vector<char> has_pred(nn, 0);
         for (const auto& [ij, ov] : overlap) {
@@ -42,7 +43,7 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
                 continue;
             const int f = from[j];
             if (f < 0 || heir_ov[i] > heir_ov[f] ||
-                (heir_ov[i] == heir_ov[f] && prev_[i].cells > prev_[f].cells))
+                (heir_ov[i] == heir_ov[f] && st.prev[i].cells > st.prev[f].cells))
                 from[j] = static_cast<int>(i);
         }
         std::vector<char> continued(np, 0);
@@ -50,7 +51,7 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
             if (from[j] >= 0)
                 continued[from[j]] = 1;
         // Nearest-centroid fallback for new bubbles with no overlap at all.
-        const double dt = time - prev_time_;
+        const double dt = time - st.prev_time;
         for (std::size_t j = 0; j < nn; ++j) {
             if (from[j] >= 0 || has_pred[j])
                 continue;
@@ -59,10 +60,10 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
             for (std::size_t i = 0; i < np; ++i) {
                 if (continued[i] || heir[i] >= 0)
                     continue;
-                const double u = std::isfinite(prev_[i].u_b) ? prev_[i].u_b : 0.0;
-                const double dx = now[j].x - prev_[i].x, dz = now[j].z - (prev_[i].z + u * dt);
+                const double u = std::isfinite(st.prev[i].u_b) ? st.prev[i].u_b : 0.0;
+                const double dx = now[j].x - st.prev[i].x, dz = now[j].z - (st.prev[i].z + u * dt);
                 const double d = std::hypot(dx, dz);
-                const double gate = std::max(gate_cells_ * cell_size, 0.5 * prev_[i].d_b);
+                const double gate = std::max(gate_cells * cell_size, 0.5 * st.prev[i].d_b);
                 if (d <= gate && (best < 0 || d < best_d)) {
                     best = static_cast<int>(i);
                     best_d = d;
@@ -75,13 +76,13 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
         }
         for (std::size_t j = 0; j < nn; ++j) {
             if (from[j] >= 0) {
-                const BubbleRecord& p = prev_[from[j]];
+                const BubbleRecord& p = st.prev[from[j]];
                 now[j].id = p.id;
                 now[j].u_b = dt > 0 ? (now[j].z - p.z) / dt : nan;
                 if (p.attached && !now[j].attached)
                     event("detached", p.id, 0);
             } else {
-                now[j].id = next_id_++;
+                now[j].id = st.next_id++;
                 if (has_pred[j]) {
                     // Parent: the old bubble this one overlaps most.
                     int parent = -1, pov = 0;
@@ -90,7 +91,7 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
                             pov = ov;
                             parent = ij.first;
                         }
-                    event("split", now[j].id, prev_[parent].id);
+                    event("split", now[j].id, st.prev[parent].id);
                 } else {
                     event("formed", now[j].id, 0);
                 }
@@ -100,15 +101,15 @@ void BubbleTracker::update(double time, double cell_size, const std::vector<int>
             if (continued[i])
                 continue;
             if (heir[i] >= 0)
-                event("coalesced", prev_[i].id, now[heir[i]].id);
+                event("coalesced", st.prev[i].id, now[heir[i]].id);
             else
-                event(prev_[i].at_surface ? "erupted" : "vanished", prev_[i].id, 0);
+                event(st.prev[i].at_surface ? "erupted" : "vanished", st.prev[i].id, 0);
         }
     }
-    has_prev_ = true;
-    prev_time_ = time;
-    prev_label_ = label;
-    prev_ = now;
+    st.has_prev = true;
+    st.prev_time = time;
+    st.prev_label = label;
+    st.prev = now;
 }
 
 } // namespace fb::bubbles

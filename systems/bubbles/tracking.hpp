@@ -16,29 +16,38 @@
 //
 // Rise velocity: U_b = (z_{n+1} - z_n) / (t_{n+1} - t_n) of the centroid (backward difference;
 // the mass-transfer analysis recomputes centred differences from the whole track).
+//
+// The state between two calls is a TrackerState (components/bubble_fields.hpp), kept by the
+// caller: in a run it is part of the BubbleTrackState resource, so it is checkpointed.
 #include "components/bubble_fields.hpp"
 
 #include <vector>
 
 namespace fb::bubbles {
 
+// Sets id and u_b of `now` (labelled with `label`, cells as the block), appends events and
+// moves `st` on to this output time.
+void track(TrackerState& st, double gate_cells, double time, double cell_size,
+           const std::vector<int>& label, std::vector<BubbleRecord>& now,
+           std::vector<BubbleEvent>& events);
+
+// track() with the state held inside (tests, tools).
 class BubbleTracker {
 public:
     explicit BubbleTracker(double gate_cells = 2.0) : gate_cells_(gate_cells) {}
 
-    // Sets id and u_b of `now` (labelled with `label`, cells as the block) and appends events.
     void update(double time, double cell_size, const std::vector<int>& label,
-                std::vector<BubbleRecord>& now, std::vector<BubbleEvent>& events);
+                std::vector<BubbleRecord>& now, std::vector<BubbleEvent>& events) {
+        track(st_, gate_cells_, time, cell_size, label, now, events);
+    }
 
-    [[nodiscard]] int next_id() const noexcept { return next_id_; }
+    [[nodiscard]] int next_id() const noexcept { return st_.next_id; }
+
+    [[nodiscard]] const TrackerState& state() const noexcept { return st_; }
 
 private:
     double gate_cells_;
-    bool has_prev_ = false;
-    double prev_time_ = 0;
-    int next_id_ = 1;
-    std::vector<int> prev_label_;
-    std::vector<BubbleRecord> prev_;
+    TrackerState st_;
 };
 
 } // namespace fb::bubbles

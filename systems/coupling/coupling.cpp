@@ -3,62 +3,123 @@
 
 #include "engine/errors.hpp"
 
+#include <cmath>
 #include <string>
 
 namespace fb::coupling {
 
 bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
                             PorosityLimits& lim) {
+    MappingWorkspace ws;
+    return map_particles_to_cells(g, in, out, lim, ws);
+}
+
+bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
+                            PorosityLimits& lim, MappingWorkspace& ws) {
     const std::size_t nc = g.cells();
     const std::array<int, 3> nb{g.n[0] + 1, g.n[1] + 1, g.n[2] + 1}; // bins: base b in [-1, n-1]
     const std::size_t nbins = std::size_t(nb[0]) * nb[1] * nb[2];
-    // Stable counting sort of the particles by stencil base (serial: O(N), a few ints each).
-    std::vector<Stencil> st(in.n);
-    std::vector<std::uint32_t> bin(in.n), start(nbins + 1, 0), order(in.n);
+    const bool drag = in.coef != nullptr;
+    // Stable counting sort of the particles by stencil base (the count serial: O(N), one int each).
+    ws.bin.resize(in.n);
+    ws.order.resize(in.n);
+    ws.start.assign(nbins + 1, 0);
+    std::uint32_t* __restrict bin = ws.bin.data();
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
         for (std::size_t a = b; a < e; ++a) {
-            st[a] = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a]);
-            const auto& s = st[a];
+            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a]);
             bin[a] = std::uint32_t((s.b[0] + 1) + std::size_t(nb[0]) * ((s.b[1] + 1) + std::size_t(nb[1]) * (s.b[2] + 1)));
         }
     });
-    for (std::size_t a = 0; a < in.n; ++a)
-        ++start[bin[a] + 1];
-    for (std::size_t q = 0; q < nbins; ++q)
-        start[q + 1] += start[q];
-    {
-        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t a = 0; a < in.n; ++a)
-            order[fill[bin[a]]++] = std::uint32_t(a);
+    lim.non_finite = 0;
+    for (std::size_t a = 0; a < in.n; ++a) {
+        ++ws.start[bin[a] + 1];
+        if (!(std::isfinite(in.x[0][a]) && std::isfinite(in.x[1][a]) && std::isfinite(in.x[2][a])))
+            ++lim.non_finite;
     }
-    const double inv_v = 1.0 / g.volume();
-    std::vector<double> phi(nc);
-    // Gather: cell (i,j,k) is reached by the bases i-1..i per axis, visited in a fixed order.
-    parallel_for_blocks(nc, [&](std::size_t cb, std::size_t ce) {
-        for (std::size_t c = cb; c < ce; ++c) {
-            const std::array<int, 3> ci{int(c % g.n[0]), int((c / g.n[0]) % g.n[1]), int(c / (std::size_t(g.n[0]) * g.n[1]))};
-            double vs = 0, k = 0, f[3] = {0, 0, 0};
-            for (int o = 0; o < 8; ++o) {
-                const int bi = ci[0] - 1 + (o & 1), bj = ci[1] - 1 + ((o >> 1) & 1), bk = ci[2] - 1 + ((o >> 2) & 1);
-                const std::size_t q = (bi + 1) + std::size_t(nb[0]) * ((bj + 1) + std::size_t(nb[1]) * (bk + 1));
-                for (std::uint32_t r = start[q]; r < start[q + 1]; ++r) {
-                    const std::uint32_t a = order[r];
-                    const double w = st[a].weight(g, ci);
-                    const double d = in.d[a];
-                    vs += w * (std::numbers::pi / 6.0) * d * d * d;
-                    if (in.coef) {
-                        k += w * in.coef[a];
-                        for (int e = 0; e < 3; ++e)
-                            f[e] += w * in.force[e][a];
-                    }
-                }
+    for (std::size_t q = 0; q < nbins; ++q)
+        ws.start[q + 1] += ws.start[q];
+    ws.fill.assign(ws.start.begin(), ws.start.end() - 1);
+    for (std::size_t a = 0; a < in.n; ++a)
+        ws.order[ws.fill[bin[a]]++] = std::uint32_t(a);
+    // The particles' weights and data in bin order (contiguous for the gather below).
+    const std::size_t ncol = drag ? 8 : 4;
+    ws.sorted.resize(ncol * in.n);
+    double* __restrict S = ws.sorted.data();
+    const std::uint32_t* __restrict order = ws.order.data();
+    parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
+        for (std::size_t r = b; r < e; ++r) {
+            const std::uint32_t a = order[r];
+            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a]);
+            double* __restrict o = S + ncol * r;
+            o[0] = s.f[0];
+            o[1] = s.f[1];
+            o[2] = s.f[2];
+            o[3] = in.d[a];
+            if (drag) {
+                o[4] = in.coef[a];
+                o[5] = in.force[0][a];
+                o[6] = in.force[1][a];
+                o[7] = in.force[2][a];
             }
-            phi[c] = vs * inv_v;
-            out.coef[c] = k * inv_v;
-            for (int e = 0; e < 3; ++e)
-                out.force[e][c] = f[e] * inv_v;
         }
     });
+    const double inv_v = 1.0 / g.volume();
+    ws.phi.resize(nc);
+    double* __restrict phi = ws.phi.data();
+    const std::uint32_t* __restrict start = ws.start.data();
+    // Gather: cell (i,j,k) is reached by the bases i-1..i per axis, visited in a fixed order; the
+    // per-axis weight is that of Stencil::weight (which of the two clamped stencil cells of the
+    // base are this cell is fixed per base, so it is decided once per bin, not per particle).
+    const std::size_t rows = std::size_t(g.n[1]) * std::size_t(g.n[2]);
+    parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
+        for (std::size_t row = rb; row < re; ++row) {
+            const int cj = int(row % std::size_t(g.n[1])), ck = int(row / std::size_t(g.n[1]));
+            for (int ci0 = 0; ci0 < g.n[0]; ++ci0) {
+                const std::array<int, 3> ci{ci0, cj, ck};
+                const std::size_t c = g.cell(ci0, cj, ck);
+                double vs = 0, k = 0, f[3] = {0, 0, 0};
+                for (int o = 0; o < 8; ++o) {
+                    bool t0[3], t1[3];
+                    int bq[3];
+                    for (int e = 0; e < 3; ++e) {
+                        bq[e] = ci[e] - 1 + ((o >> e) & 1);
+                        t0[e] = std::clamp(bq[e], 0, g.n[e] - 1) == ci[e];
+                        t1[e] = std::clamp(bq[e] + 1, 0, g.n[e] - 1) == ci[e];
+                    }
+                    const std::size_t q = (bq[0] + 1) + std::size_t(nb[0]) * ((bq[1] + 1) + std::size_t(nb[1]) * (bq[2] + 1));
+                    for (std::uint32_t r = start[q]; r < start[q + 1]; ++r) {
+                        const double* __restrict p = S + ncol * r;
+                        double w = 1.0;
+                        for (int e = 0; e < 3; ++e) {
+                            double we = 0.0;
+                            if (t0[e])
+                                we += 1.0 - p[e];
+                            if (t1[e])
+                                we += p[e];
+                            w *= we;
+                        }
+                        const double d = p[3];
+                        vs += w * (std::numbers::pi / 6.0) * d * d * d;
+                        if (drag) {
+                            k += w * p[4];
+                            for (int e = 0; e < 3; ++e)
+                                f[e] += w * p[5 + e];
+                        }
+                    }
+                }
+                phi[c] = vs * inv_v;
+                out.coef[c] = k * inv_v;
+                for (int e = 0; e < 3; ++e)
+                    out.force[e][c] = f[e] * inv_v;
+            }
+        }
+    }, 2);
+    if (lim.non_finite > 0) {
+        lim.moved = 0;
+        lim.sweeps = 0;
+        return false;
+    }
     // Clamp by conservative redistribution of the excess (Jacobi sweeps, owner computes).
     const double phi_max = 1.0 - lim.eps_min;
     // Cells are relieved down to a little below the limit, so the sweeps end after finitely many
@@ -74,7 +135,12 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
         return false;
     };
     if (over()) {
-        std::vector<double> ex(nc), nn(nc), next(nc);
+        auto& ex = ws.ex;
+        auto& nn = ws.nn;
+        auto& next = ws.next;
+        ex.assign(nc, 0.0);
+        nn.assign(nc, 0.0);
+        next.assign(nc, 0.0);
         for (std::size_t c = 0; c < nc; ++c) {
             const std::array<int, 3> ci{int(c % g.n[0]), int((c / g.n[0]) % g.n[1]), int(c / (std::size_t(g.n[0]) * g.n[1]))};
             int cnt = 0;
@@ -103,7 +169,8 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                     }
                 next[c] = v;
             }
-            phi.swap(next);
+            ws.phi.swap(next);
+            phi = ws.phi.data();
             if (!over()) {
                 ok = true;
                 break;
@@ -116,6 +183,10 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
 }
 
 void PorosityMap::throw_overpacked(std::int64_t step, const PorosityLimits& lim) {
+    if (lim.non_finite > 0)
+        throw PhysicsError(step, std::string(name), "position",
+                           std::to_string(lim.non_finite) +
+                               " particle(s) with a non-finite position reached the porosity mapping");
     throw PhysicsError(step, std::string(name), "eps_g",
                        "solid fraction above 1 - eps_min = " + std::to_string(1 - lim.eps_min) +
                            " remains after " + std::to_string(lim.sweeps) +

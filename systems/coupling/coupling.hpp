@@ -27,6 +27,14 @@
 // Determinism: particles are binned by their stencil base cell with a stable counting sort (in
 // particle order), and each cell gathers from the 8 bins that can reach it in a fixed order, so the
 // sums are bit-identical for any thread count.
+//
+// Where the time goes (Geldart-B packed bed, 72 000 particles, bench/README.md "Gas and
+// coupling"): the drag is ~60 ns per particle and sub-step on an idle core, scalar arithmetic
+// bound (Stencil::at's three divisions and floors, the law's divisions and square root; the
+// interpolation itself now runs on SSE2 pairs). The porosity map keeps its scratch between calls
+// (MappingWorkspace) and gathers from particle data copied into bin order. Not done: the drag
+// could hold the stencil of each particle for the sub-cycle only if particles moved less than
+// the interpolation error allows, which is a fidelity option to measure, not a default.
 #include "components/coupling_fields.hpp"
 #include "components/gas_boundary.hpp"
 #include "components/gas_fields.hpp"
@@ -57,7 +65,9 @@ struct Stencil {
         const double p[3] = {x, y, z};
         for (int e = 0; e < 3; ++e) {
             // Positions are clamped to the grid so a particle outside still maps into it.
-            const double q = std::clamp((p[e] - g.lo[e]) / g.h[e] - 0.5, -0.5, g.n[e] - 0.5);
+            // Written as max(lo, min(q, hi)) so that a NaN position becomes lo (std::clamp
+            // passes NaN through, and int(NaN) would index far outside the grid).
+            const double q = std::max(-0.5, std::min((p[e] - g.lo[e]) / g.h[e] - 0.5, g.n[e] - 0.5));
             // floor(q) by truncation (q >= -0.5): exact, and no libm call on a baseline x86-64 build.
             const int t = static_cast<int>(q);
             const int fl = t - (q < double(t) ? 1 : 0);
@@ -111,8 +121,18 @@ struct MappingOutput {
     double* coef;
 };
 
+// Scratch of the mapping, kept between calls so that a gas step allocates nothing.
+struct MappingWorkspace {
+    std::vector<std::uint32_t> bin, start, fill, order;
+    std::vector<double> sorted; // per particle in bin order: f[3], d (and K, F[3] with drag)
+    std::vector<double> phi, ex, nn, next;
+};
+
 // Particle -> cell mapping (porosity and drag reaction); returns false if the clamp could not
-// remove all excess solid within max_sweeps.
+// remove all excess solid within max_sweeps, or if a particle position is not finite
+// (lim.non_finite > 0; such a particle is mapped onto the low corner cell, never outside).
+bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
+                            PorosityLimits& lim, MappingWorkspace& ws);
 bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
                             PorosityLimits& lim);
 
@@ -138,12 +158,13 @@ public:
                           {sf.comp(0), sf.comp(1), sf.comp(2)},
                           v.template get<SolidDragCoef>().comp(0)};
         auto& lim = v.template get<PorosityLimits>();
-        if (!map_particles_to_cells(v.template get<Grid>(), in, out, lim))
+        if (!map_particles_to_cells(v.template get<Grid>(), in, out, lim, ws_))
             throw_overpacked(ctx.step, lim);
     }
 
 private:
     [[noreturn]] static void throw_overpacked(std::int64_t step, const PorosityLimits& lim);
+    MappingWorkspace ws_;
 };
 
 // Cell-centred gas velocity and pressure gradient, once per gas step after the gas solve.
@@ -196,11 +217,15 @@ public:
 
 private:
     // The gas side is frozen during the particle sub-cycle, so on its first sub-step the nine cell
-    // quantities the kernel interpolates are packed per cell (one 72-byte record instead of nine
-    // columns: the 8 cells of a stencil then touch ~12 cache lines instead of ~50). The values and
-    // the summation order are those of Stencil::for_each, so the result is unchanged bit for bit.
-    struct CellRecord {
-        double eps, rho, mu, u[3], gp[3];
+    // quantities the kernel interpolates are packed per cell into one 80-byte record of five
+    // pairs (eps, rho), (mu, u_x), (u_y, u_z), (gp_x, gp_y), (gp_z, 0): the 8 cells of a stencil
+    // then touch ~16 cache lines instead of ~50, and the interpolation runs on pairs (SSE2, part
+    // of the x86-64 baseline: 80 instead of 144 arithmetic instructions per particle). Each lane
+    // does the multiplications and additions of Stencil::for_each in its order, so the result is
+    // unchanged bit for bit.
+    using Pair = double __attribute__((vector_size(16)));
+    struct alignas(16) CellRecord {
+        Pair q[5];
     };
 
     template <drag::DragLaw Law, class V>
@@ -225,8 +250,8 @@ private:
             cells_.resize(nc);
             parallel_for_blocks(nc, [&](std::size_t b, std::size_t e) {
                 for (std::size_t c = b; c < e; ++c)
-                    cells_[c] = {eps[c], rho[c], mu[c], {cu(c, 0), cu(c, 1), cu(c, 2)},
-                                 {gp(c, 0), gp(c, 1), gp(c, 2)}};
+                    cells_[c] = {{Pair{eps[c], rho[c]}, Pair{mu[c], cu(c, 0)}, Pair{cu(c, 1), cu(c, 2)},
+                                  Pair{gp(c, 0), gp(c, 1)}, Pair{gp(c, 2), 0.0}}};
             });
         }
         const CellRecord* __restrict cell = cells_.data();
@@ -253,20 +278,19 @@ private:
                     wy[o] = o ? s.f[1] : 1.0 - s.f[1];
                     wz[o] = o ? s.f[2] : 1.0 - s.f[2];
                 }
-                double ea = 0, ra = 0, ma = 0, ua[3] = {0, 0, 0}, ga[3] = {0, 0, 0};
+                Pair acc[5] = {};
 #pragma GCC unroll 8
                 for (int c = 0; c < 8; ++c) {
                     const int o0 = c & 1, o1 = (c >> 1) & 1, o2 = (c >> 2) & 1;
                     const double w = wx[o0] * wy[o1] * wz[o2];
+                    const Pair wp = {w, w};
                     const CellRecord& r = cell[ix[o0] + iy[o1] + iz[o2]];
-                    ea += w * r.eps;
-                    ra += w * r.rho;
-                    ma += w * r.mu;
-                    for (int k = 0; k < 3; ++k) {
-                        ua[k] += w * r.u[k];
-                        ga[k] += w * r.gp[k];
-                    }
+                    for (int k = 0; k < 5; ++k)
+                        acc[k] += wp * r.q[k];
                 }
+                const double ea = acc[0][0], ra = acc[0][1], ma = acc[1][0];
+                const double ua[3] = {acc[1][1], acc[2][0], acc[2][1]};
+                const double ga[3] = {acc[3][0], acc[3][1], acc[4][0]};
                 const double d = D[a];
                 const double Va = std::numbers::pi / 6.0 * d * d * d;
                 double slip[3], slip2 = 0;

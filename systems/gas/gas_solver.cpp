@@ -64,105 +64,115 @@ std::array<int, 2> tangential(int d, const std::array<int, 3>& c) {
 // The pressure-correction operator on the 7-point stencil, stored by diagonals:
 //   (A x)_c = diag_c x_c - sum_d [ off_d[c - s_d] x_{c - s_d} + off_d[c] x_{c + s_d} ],
 // off_d[c] the coupling of c with its upper neighbour in d (0 on the last layer). Solved by
-// preconditioned conjugate gradients. The work is split into fixed slabs of z planes, not by
-// thread: every reduction sums the slabs' partial sums in slab order, and the block incomplete
-// Cholesky factor (IC(0) inside a slab, couplings across slabs dropped) depends on the slabs only,
-// so the solve is bit-identical for any number of threads.
+// preconditioned conjugate gradients. The work is split into fixed blocks of whole x rows (about
+// `block_cells` cells each, a number set by the grid alone, not by the thread count): every
+// reduction sums the blocks' partial sums in block order, and the block incomplete Cholesky factor
+// (IC(0) inside a block, couplings across blocks dropped) depends on the blocks only, so the solve
+// is bit-identical for any number of threads. (The blocks used to be slabs of 8 z planes: one
+// block, hence one thread, on both study grids, whose depth is 2 and 5 cells.)
 struct PressureOperator {
+    static constexpr std::size_t block_cells = 4096;
     std::array<int, 3> n{};
     std::size_t nc = 0, sy = 0, sz = 0;
-    int slab = 8;    // z planes per slab
-    int nslabs = 0;
-    std::vector<double> diag, ox, oy, oz, inv_d;
-    std::vector<double> r, z, p, q, part;
+    std::size_t nblocks = 0;
+    std::vector<std::size_t> bound;  // block b is cells [bound[b], bound[b+1]), whole rows
+    std::vector<double> diag, ox, oy, oz, inv_d, lx, ux;
+    std::vector<double> r, z, p, q, part, zero_row;
 
     void init(const std::array<int, 3>& nn) {
         n = nn;
         sy = std::size_t(n[0]);
         sz = sy * std::size_t(n[1]);
         nc = sz * std::size_t(n[2]);
-        nslabs = (n[2] + slab - 1) / slab;
-        for (auto* v : {&diag, &ox, &oy, &oz, &inv_d, &r, &z, &p, &q})
+        const std::size_t rows = std::size_t(n[1]) * std::size_t(n[2]);
+        nblocks = std::clamp<std::size_t>(nc / block_cells, 1, rows);
+        bound.resize(nblocks + 1);
+        for (std::size_t b = 0; b <= nblocks; ++b)
+            bound[b] = sy * (rows * b / nblocks);
+        for (auto* v : {&diag, &ox, &oy, &oz, &inv_d, &lx, &ux, &r, &z, &p, &q})
             v->assign(nc, 0.0);
-        part.assign(2 * std::size_t(nslabs), 0.0);
+        zero_row.assign(sy, 0.0);
+        part.assign(2 * nblocks, 0.0);
     }
-    [[nodiscard]] std::size_t slab_begin(int s) const noexcept { return sz * std::size_t(s * slab); }
-    [[nodiscard]] std::size_t slab_end(int s) const noexcept {
-        return sz * std::size_t(std::min(n[2], (s + 1) * slab));
-    }
-    template <class Fn> // fn(slab, begin, end): one task per slab
-    void for_slabs(Fn&& fn) {
-        parallel_for_blocks(std::size_t(nslabs), [&](std::size_t b, std::size_t e) {
+    template <class Fn> // fn(block, begin, end): one task per block
+    void for_blocks(Fn&& fn) {
+        parallel_for_blocks(nblocks, [&](std::size_t b, std::size_t e) {
             for (std::size_t s = b; s < e; ++s)
-                fn(int(s), slab_begin(int(s)), slab_end(int(s)));
+                fn(s, bound[s], bound[s + 1]);
         }, 1);
     }
-    // Sum over slabs of part[2 s + k], in slab order.
+    // Sum over blocks of part[2 s + k], in block order.
     [[nodiscard]] double total(int k) const noexcept {
         double t = 0;
-        for (int s = 0; s < nslabs; ++s)
-            t += part[2 * std::size_t(s) + k];
+        for (std::size_t s = 0; s < nblocks; ++s)
+            t += part[2 * s + std::size_t(k)];
         return t;
     }
-    // fn(c, i, j) for the cells of [lo, hi) (whole z planes), in storage order.
-    template <class Fn>
-    void for_cells(std::size_t lo, std::size_t hi, Fn&& fn) const {
-        for (std::size_t row = lo; row < hi; row += sy) {
-            const std::size_t j = (row / sy) % std::size_t(n[1]);
-            for (std::size_t i = 0; i < sy; ++i)
-                fn(row + i, i, j);
-        }
-    }
-    template <class Fn> // reverse storage order
-    void for_cells_rev(std::size_t lo, std::size_t hi, Fn&& fn) const {
-        for (std::size_t row = hi; row > lo;) {
-            row -= sy;
-            const std::size_t j = (row / sy) % std::size_t(n[1]);
-            for (std::size_t i = sy; i-- > 0;)
-                fn(row + i, i, j);
-        }
-    }
-    // y = A x on the row starting at cell `row` (i = 0..nx-1 at fixed j, k), handed to
-    // out(c, y); the neighbour tests in j and k are per row. Raw local pointers, so that the
-    // compiler need not reload the vectors' data pointers after each store.
+    // y = A x on the rows of [lo, hi), handed to out(c, y). Per row: the neighbour rows in j and
+    // k (a row of zeros where there is none), the first and last cell peeled, so that the inner
+    // loop has no branches. Raw local pointers, so that the compiler need not reload the vectors'
+    // data pointers after each store.
     template <class Out>
     void apply_rows(const double* __restrict x, std::size_t lo, std::size_t hi, Out&& out) const {
         const double* __restrict D = diag.data();
         const double* __restrict X = ox.data();
-        const double* __restrict Y = oy.data();
-        const double* __restrict Z = oz.data();
+        const double* __restrict Z0 = zero_row.data();
         for (std::size_t row = lo; row < hi; row += sy) {
             const std::size_t j = (row / sy) % std::size_t(n[1]);
             const bool jlo = j > 0, jhi = j + 1 < std::size_t(n[1]);
             const bool klo = row >= sz, khi = row + sz < nc;
-            for (std::size_t i = 0; i < sy; ++i) {
-                const std::size_t c = row + i;
-                double y = D[c] * x[c];
-                if (i > 0) y -= X[c - 1] * x[c - 1];
-                if (i + 1 < sy) y -= X[c] * x[c + 1];
-                if (jlo) y -= Y[c - sy] * x[c - sy];
-                if (jhi) y -= Y[c] * x[c + sy];
-                if (klo) y -= Z[c - sz] * x[c - sz];
-                if (khi) y -= Z[c] * x[c + sz];
-                out(c, y);
+            const double* __restrict ym = jlo ? oy.data() + row - sy : Z0;
+            const double* __restrict xym = jlo ? x + row - sy : Z0;
+            const double* __restrict yp = jhi ? oy.data() + row : Z0;
+            const double* __restrict xyp = jhi ? x + row + sy : Z0;
+            const double* __restrict zm = klo ? oz.data() + row - sz : Z0;
+            const double* __restrict xzm = klo ? x + row - sz : Z0;
+            const double* __restrict zp = khi ? oz.data() + row : Z0;
+            const double* __restrict xzp = khi ? x + row + sz : Z0;
+            const double* __restrict xr = x + row;
+            const double* __restrict Dr = D + row;
+            const double* __restrict Xr = X + row;
+            auto cell = [&](std::size_t i, double y) {
+                y -= ym[i] * xym[i];
+                y -= yp[i] * xyp[i];
+                y -= zm[i] * xzm[i];
+                y -= zp[i] * xzp[i];
+                out(row + i, y);
+            };
+            if (sy == 1) {
+                cell(0, Dr[0] * xr[0]);
+                continue;
             }
+            cell(0, Dr[0] * xr[0] - Xr[0] * xr[1]);
+            for (std::size_t i = 1; i + 1 < sy; ++i)
+                cell(i, Dr[i] * xr[i] - Xr[i - 1] * xr[i - 1] - Xr[i] * xr[i + 1]);
+            cell(sy - 1, Dr[sy - 1] * xr[sy - 1] - Xr[sy - 2] * xr[sy - 2]);
         }
     }
-    // Block IC(0) factor: inv_d = 1 / (a_cc - sum over lower neighbours in the slab of a^2 d_nb^-1).
+    // Block IC(0) factor: inv_d = 1 / (a_cc - sum over lower neighbours in the block of
+    // a^2 d_nb^-1); lx, ux: the x couplings scaled by inv_d, so that the triangular sweeps carry
+    // one multiply-add along x from cell to cell.
     void factor(bool ic) {
-        for_slabs([&](int, std::size_t b, std::size_t e) {
-            for_cells(b, e, [&](std::size_t c, std::size_t i, std::size_t j) {
-                double d = diag[c];
-                if (ic) {
-                    if (i > 0) d -= ox[c - 1] * ox[c - 1] * inv_d[c - 1];
-                    if (j > 0) d -= oy[c - sy] * oy[c - sy] * inv_d[c - sy];
-                    if (c >= b + sz) d -= oz[c - sz] * oz[c - sz] * inv_d[c - sz];
+        for_blocks([&](std::size_t, std::size_t b, std::size_t e) {
+            for (std::size_t row = b; row < e; row += sy) {
+                const std::size_t j = (row / sy) % std::size_t(n[1]);
+                const bool jlo = j > 0 && row >= b + sy, klo = row >= b + sz;
+                for (std::size_t i = 0; i < sy; ++i) {
+                    const std::size_t c = row + i;
+                    double d = diag[c];
+                    if (ic) {
+                        if (i > 0) d -= ox[c - 1] * ox[c - 1] * inv_d[c - 1];
+                        if (jlo) d -= oy[c - sy] * oy[c - sy] * inv_d[c - sy];
+                        if (klo) d -= oz[c - sz] * oz[c - sz] * inv_d[c - sz];
+                    }
+                    inv_d[c] = 1.0 / d;
+                    lx[c] = i > 0 ? ox[c - 1] * inv_d[c] : 0.0;
+                    ux[c] = inv_d[c] * ox[c];
                 }
-                inv_d[c] = 1.0 / d;
-            });
+            }
         });
     }
-    // z = M^-1 r on one slab: (D~ - O_lower) D~^-1 (D~ - O_upper) z = r, or Jacobi.
+    // z = M^-1 r on one block: (D~ - O_lower) D~^-1 (D~ - O_upper) z = r, or Jacobi.
     void precondition(bool ic, std::size_t b, std::size_t e) noexcept {
         double* __restrict Zv = z.data();
         const double* __restrict R = r.data();
@@ -172,31 +182,49 @@ struct PressureOperator {
                 Zv[c] = R[c] * I[c];
             return;
         }
-        const double* __restrict OX = ox.data();
         const double* __restrict OY = oy.data();
         const double* __restrict OZ = oz.data();
-        for_cells(b, e, [&](std::size_t c, std::size_t i, std::size_t j) {
-            double v = R[c];
-            if (i > 0) v += OX[c - 1] * Zv[c - 1];
-            if (j > 0) v += OY[c - sy] * Zv[c - sy];
-            if (c >= b + sz) v += OZ[c - sz] * Zv[c - sz];
-            Zv[c] = v * I[c];
-        });
-        for_cells_rev(b, e, [&](std::size_t c, std::size_t i, std::size_t j) {
-            double v = 0;
-            if (i + 1 < sy) v += OX[c] * Zv[c + 1];
-            if (j + 1 < std::size_t(n[1])) v += OY[c] * Zv[c + sy];
-            if (c + sz < e) v += OZ[c] * Zv[c + sz];
-            Zv[c] += I[c] * v;
-        });
+        const double* __restrict LX = lx.data();
+        const double* __restrict UX = ux.data();
+        const double* __restrict Z0 = zero_row.data();
+        // Forward: z_c = I_c (r_c + oy z_{c-sy} + oz z_{c-sz}) + lx_c z_{c-1}; the j and k terms
+        // of a row first (independent, vectorisable), then the recursion along x.
+        for (std::size_t row = b; row < e; row += sy) {
+            const std::size_t j = (row / sy) % std::size_t(n[1]);
+            const bool jlo = j > 0 && row >= b + sy, klo = row >= b + sz;
+            const double* __restrict ym = jlo ? OY + row - sy : Z0;
+            const double* __restrict zym = jlo ? Zv + row - sy : Z0;
+            const double* __restrict zm = klo ? OZ + row - sz : Z0;
+            const double* __restrict zzm = klo ? Zv + row - sz : Z0;
+            double* __restrict zr = Zv + row;
+            for (std::size_t i = 0; i < sy; ++i)
+                zr[i] = (R[row + i] + ym[i] * zym[i] + zm[i] * zzm[i]) * I[row + i];
+            for (std::size_t i = 1; i < sy; ++i)
+                zr[i] += LX[row + i] * zr[i - 1];
+        }
+        // Backward: z_c += I_c (oy z_{c+sy} + oz z_{c+sz}) + ux_c z_{c+1}.
+        for (std::size_t row = e; row > b;) {
+            row -= sy;
+            const std::size_t j = (row / sy) % std::size_t(n[1]);
+            const bool jhi = j + 1 < std::size_t(n[1]) && row + sy < e, khi = row + sz < e;
+            const double* __restrict yp = jhi ? OY + row : Z0;
+            const double* __restrict zyp = jhi ? Zv + row + sy : Z0;
+            const double* __restrict zp = khi ? OZ + row : Z0;
+            const double* __restrict zzp = khi ? Zv + row + sz : Z0;
+            double* __restrict zr = Zv + row;
+            for (std::size_t i = 0; i < sy; ++i)
+                zr[i] += I[row + i] * (yp[i] * zyp[i] + zp[i] * zzp[i]);
+            for (std::size_t i = sy - 1; i-- > 0;)
+                zr[i] += UX[row + i] * zr[i + 1];
+        }
     }
     // Preconditioned CG from the guess in x, the loop of Eigen's ConjugateGradient (same stopping
     // rule |r| <= rel |b|), with q = A p carried by recurrence (q = A z + beta q) so that each
-    // iteration is two passes over the slabs. Returns the iterations; err = |r|/|b|.
+    // iteration is two passes over the blocks. Returns the iterations; err = |r|/|b|.
     int solve(const double* b, double* x, double rel, int max_iter, bool ic, double& err) {
         factor(ic);
         const double bb = [&] {
-            for_slabs([&](int s, std::size_t lo, std::size_t hi) {
+            for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
                 double a = 0;
                 for (std::size_t c = lo; c < hi; ++c)
                     a += b[c] * b[c];
@@ -211,7 +239,7 @@ struct PressureOperator {
         }
         const double threshold = std::max(rel * rel * bb, std::numeric_limits<double>::min());
         // r = b - A x, z = M^-1 r, p = z.
-        for_slabs([&](int s, std::size_t lo, std::size_t hi) {
+        for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
             double rr = 0;
             apply_rows(x, lo, hi, [&](std::size_t c, double ax) {
                 r[c] = b[c] - ax;
@@ -223,7 +251,7 @@ struct PressureOperator {
         int it = 0;
         if (rr >= threshold) {
             double rz = 0;
-            for_slabs([&](int s, std::size_t lo, std::size_t hi) {
+            for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
                 precondition(ic, lo, hi);
                 double a = 0;
                 for (std::size_t c = lo; c < hi; ++c)
@@ -236,7 +264,7 @@ struct PressureOperator {
             std::fill(q.begin(), q.end(), 0.0);
             while (it < max_iter) {
                 // p = z + beta p, q = A z + beta q, and p.q.
-                for_slabs([&](int s, std::size_t lo, std::size_t hi) {
+                for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
                     double pq = 0;
                     double* __restrict P = p.data();
                     double* __restrict Q = q.data();
@@ -250,7 +278,7 @@ struct PressureOperator {
                 });
                 const double alpha = rz / total(0);
                 // x += alpha p, r -= alpha q, |r|^2, z = M^-1 r, r.z.
-                for_slabs([&](int s, std::size_t lo, std::size_t hi) {
+                for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
                     double a = 0, g = 0;
                     {
                         double* __restrict X = x;
@@ -507,126 +535,243 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     auto predict = [&]<int d>() {
         const Lattice& L = m.fl[d];
         const auto& U = m.up[d];
-        // Owner computes: each face writes only its own ustar, dcoef, erf.
-        parallel_for_blocks(std::size_t(L.N[2]), [&](std::size_t kb, std::size_t kend) {
-        for (int k = int(kb); k < int(kend); ++k)
-            for (int j = 0; j < L.N[1]; ++j)
-                for (int i = 0; i < L.N[0]; ++i) {
-                    const std::array<int, 3> f{i, j, k};
-                    const std::size_t fr = L.raw(f);
-                    auto cm = f; // cell below (in d)
-                    cm[d] -= 1;
-                    const auto& cp = f; // cell above
-                    const bool below_in = f[d] > 0, above_in = f[d] < n[d];
-                    const double er_f = below_in && above_in
-                                            ? 0.5 * (m.er[CL.at(cm)] + m.er[CL.at(cp)])
-                                            : m.er[CL.at(below_in ? cm : cp)];
-                    const auto ce = [&](const std::array<int, 3>& c) { return grid.cell(c[0], c[1], c[2]); };
-                    const double eps_f = below_in && above_in
-                                             ? 0.5 * (s.eps[ce(cm)] + s.eps[ce(cp)])
-                                             : s.eps[ce(below_in ? cm : cp)];
-                    m.erf[d][fr] = er_f;
-                    if (!m.solved(d, f)) {
-                        // Wall or inlet: prescribed normal velocity (inlet: superficial U/eps).
-                        const bool hi = !above_in;
-                        const auto* p = m.patch_at(d, hi, below_in ? cm : cp);
-                        double un = 0;
-                        if (p && p->type == BoundaryType::velocity_inlet)
-                            un = (hi ? -1.0 : 1.0) * p->inlet_velocity(t) / eps_f;
-                        m.ustar[d][fr] = un;
-                        m.dcoef[d][fr] = 0;
+        // The general face (boundaries, prescribed faces): indices decoded per face.
+        auto general = [&](int i, int j, int k) {
+            const std::array<int, 3> f{i, j, k};
+            const std::size_t fr = L.raw(f);
+            auto cm = f; // cell below (in d)
+            cm[d] -= 1;
+            const auto& cp = f; // cell above
+            const bool below_in = f[d] > 0, above_in = f[d] < n[d];
+            const double er_f = below_in && above_in
+                                    ? 0.5 * (m.er[CL.at(cm)] + m.er[CL.at(cp)])
+                                    : m.er[CL.at(below_in ? cm : cp)];
+            const auto ce = [&](const std::array<int, 3>& c) { return grid.cell(c[0], c[1], c[2]); };
+            const double eps_f = below_in && above_in
+                                     ? 0.5 * (s.eps[ce(cm)] + s.eps[ce(cp)])
+                                     : s.eps[ce(below_in ? cm : cp)];
+            m.erf[d][fr] = er_f;
+            if (!m.solved(d, f)) {
+                // Wall or inlet: prescribed normal velocity (inlet: superficial U/eps).
+                const bool hi = !above_in;
+                const auto* p = m.patch_at(d, hi, below_in ? cm : cp);
+                double un = 0;
+                if (p && p->type == BoundaryType::velocity_inlet)
+                    un = (hi ? -1.0 : 1.0) * p->inlet_velocity(t) / eps_f;
+                m.ustar[d][fr] = un;
+                m.dcoef[d][fr] = 0;
+                return;
+            }
+            const double uf = U[L.at(f)];
+            // Convection: sum over the six faces of the momentum control volume.
+            double conv = 0;
+            for (int e = 0; e < 3; ++e) {
+                for (int side = 0; side < 2; ++side) {
+                    double ms;
+                    std::array<int, 3> lo = f; // node below the CV face (in e)
+                    if (e == d) {
+                        lo[d] += side - 1;
+                        auto a1 = lo, a2 = lo;
+                        a2[d] += 1;
+                        ms = 0.5 * (m.fp[d][L.at(a1)] + m.fp[d][L.at(a2)]);
+                    } else {
+                        lo[e] += side - 1;
+                        const Lattice& Le = m.fl[e];
+                        std::array<int, 3> q1 = f, q2 = f;
+                        q1[d] -= 1;
+                        q1[e] += side;
+                        q2[e] += side;
+                        ms = 0.5 * (m.fp[e][Le.at(q1)] + m.fp[e][Le.at(q2)]);
+                    }
+                    auto a = lo, b2 = lo, c2 = lo;
+                    a[e] -= 1;
+                    b2[e] += 1;
+                    c2[e] += 2;
+                    const double us = tvd(ms, U[L.at(a)], U[L.at(lo)], U[L.at(b2)], U[L.at(c2)]);
+                    conv += (side ? ms : -ms) * (us - uf);
+                }
+            }
+            conv /= V;
+            // Viscous stress divergence.
+            double visc = 0;
+            {
+                // Normal stress at the cell centres above and below.
+                auto f1 = f;
+                f1[d] += 1;
+                auto f0 = f;
+                f0[d] -= 1;
+                const double tp = m.emu[CL.at(cp)] * (2 * (U[L.at(f1)] - uf) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cp)]);
+                const double tm = m.emu[CL.at(cm)] * (2 * (uf - U[L.at(f0)]) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cm)]);
+                visc += (tp - tm) / h[d];
+            }
+            for (int e = 0; e < 3; ++e) {
+                if (e == d)
+                    continue;
+                const Lattice& Le = m.fl[e];
+                double tau[2];
+                for (int side = 0; side < 2; ++side) {
+                    auto fa = f, fb = f;
+                    if (side) fb[e] += 1; else fa[e] -= 1;
+                    const double dud = (U[L.at(fb)] - U[L.at(fa)]) / h[e];
+                    std::array<int, 3> q1 = f, q2 = f; // u_e at the edge, either side in d
+                    q1[e] += side;
+                    q2[e] += side;
+                    q1[d] -= 1;
+                    const double due = (m.up[e][Le.at(q2)] - m.up[e][Le.at(q1)]) / h[d];
+                    // eps mu on the edge: mean of the four cells around it.
+                    auto c1 = cm, c2 = cp, c3 = cm, c4 = cp;
+                    c3[e] += side ? 1 : -1;
+                    c4[e] += side ? 1 : -1;
+                    const double emu_e = 0.25 * (m.emu[CL.at(c1)] + m.emu[CL.at(c2)] + m.emu[CL.at(c3)] + m.emu[CL.at(c4)]);
+                    tau[side] = emu_e * (dud + due);
+                }
+                visc += (tau[1] - tau[0]) / h[e];
+            }
+            // Pressure gradient (outlet: Dirichlet value on the face, half a cell away).
+            double dpdx;
+            if (below_in && above_in)
+                dpdx = (s.p[ce(cp)] - s.p[ce(cm)]) / h[d];
+            else if (above_in)
+                dpdx = (s.p[ce(cp)] - m.patch_at(d, false, cp)->pressure) / (0.5 * h[d]);
+            else
+                dpdx = (m.patch_at(d, true, cm)->pressure - s.p[ce(cm)]) / (0.5 * h[d]);
+            // Drag reaction: the cells' force density and coefficient, shared to faces.
+            double Fs = 0, Ks = 0;
+            if (below_in) {
+                const double w = share(d, cm, true);
+                Fs += w * s.solid_force[d][ce(cm)];
+                Ks += w * s.solid_coef[ce(cm)];
+            }
+            if (above_in) {
+                const double w = share(d, cp, false);
+                Fs += w * s.solid_force[d][ce(cp)];
+                Ks += w * s.solid_coef[ce(cp)];
+            }
+            const double a = er_f + dt * Ks;
+            m.ustar[d][fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * g[d] - Fs);
+            m.dcoef[d][fr] = dt * eps_f / a;
+        };
+        // Interior faces (0 < f_d < n_d): the same arithmetic in the same order as `general`,
+        // with the neighbours as fixed strides from indices that advance by one along a row, so
+        // that no index is decoded per face (this loop was ~1300 instructions per face).
+        constexpr int e1 = d == 0 ? 1 : 0, e2 = d == 2 ? 1 : 2;
+        const std::size_t Ls[3] = {1, std::size_t(L.m[0]), std::size_t(L.m[0]) * std::size_t(L.m[1])};
+        const std::size_t Cs[3] = {1, std::size_t(CL.m[0]), std::size_t(CL.m[0]) * std::size_t(CL.m[1])};
+        const std::size_t Rs[3] = {1, std::size_t(n[0]), std::size_t(n[0]) * std::size_t(n[1])};
+        const Lattice& L1 = m.fl[e1];
+        const Lattice& L2 = m.fl[e2];
+        const std::size_t L1s[3] = {1, std::size_t(L1.m[0]), std::size_t(L1.m[0]) * std::size_t(L1.m[1])};
+        const std::size_t L2s[3] = {1, std::size_t(L2.m[0]), std::size_t(L2.m[0]) * std::size_t(L2.m[1])};
+        const double* __restrict Uv = U.data();
+        const double* __restrict FPd = m.fp[d].data();
+        const double* __restrict FP1 = m.fp[e1].data();
+        const double* __restrict FP2 = m.fp[e2].data();
+        const double* __restrict UP1 = m.up[e1].data();
+        const double* __restrict UP2 = m.up[e2].data();
+        const double* __restrict ER = m.er.data();
+        const double* __restrict EMU = m.emu.data();
+        const double* __restrict DIV = m.divu.data();
+        const double* __restrict EPS = s.eps;
+        const double* __restrict P = s.p;
+        const double* __restrict SF = s.solid_force[d];
+        const double* __restrict SC = s.solid_coef;
+        double* __restrict ERF = m.erf[d].data();
+        double* __restrict UST = m.ustar[d].data();
+        double* __restrict DC = m.dcoef[d].data();
+        const double hd = h[d], gd = g[d];
+        auto fast = [&](std::size_t fr, std::size_t iU, std::size_t iC, std::size_t rc, std::size_t iE1,
+                        std::size_t iE2, double wb, double wa) {
+            const double er_f = 0.5 * (ER[iC - Cs[d]] + ER[iC]);
+            const double eps_f = 0.5 * (EPS[rc - Rs[d]] + EPS[rc]);
+            ERF[fr] = er_f;
+            const double uf = Uv[iU];
+            double conv = 0;
+            auto conv_axis = [&](int e, double ms0, double ms1) {
+                const std::size_t se = Ls[e];
+                const double us0 = tvd(ms0, Uv[iU - 2 * se], Uv[iU - se], Uv[iU], Uv[iU + se]);
+                conv += -ms0 * (us0 - uf);
+                const double us1 = tvd(ms1, Uv[iU - se], Uv[iU], Uv[iU + se], Uv[iU + 2 * se]);
+                conv += ms1 * (us1 - uf);
+            };
+            auto ms_t = [&](const double* __restrict FPe, const std::size_t* LEs, std::size_t ie) {
+                return 0.5 * (FPe[ie - LEs[d]] + FPe[ie]);
+            };
+            for (int e = 0; e < 3; ++e) {
+                if (e == d)
+                    conv_axis(e, 0.5 * (FPd[iU - Ls[d]] + FPd[iU]), 0.5 * (FPd[iU] + FPd[iU + Ls[d]]));
+                else if (e == e1)
+                    conv_axis(e, ms_t(FP1, L1s, iE1), ms_t(FP1, L1s, iE1 + L1s[e1]));
+                else
+                    conv_axis(e, ms_t(FP2, L2s, iE2), ms_t(FP2, L2s, iE2 + L2s[e2]));
+            }
+            conv /= V;
+            double visc = 0;
+            {
+                const std::size_t cm = iC - Cs[d];
+                const double tp = EMU[iC] * (2 * (Uv[iU + Ls[d]] - uf) / hd - (2.0 / 3.0) * DIV[iC]);
+                const double tm = EMU[cm] * (2 * (uf - Uv[iU - Ls[d]]) / hd - (2.0 / 3.0) * DIV[cm]);
+                visc += (tp - tm) / hd;
+            }
+            auto shear = [&](int e, const double* __restrict UPe, const std::size_t* LEs, std::size_t iE) {
+                const std::size_t se = Ls[e], ce = Cs[e], cm = iC - Cs[d];
+                double tau[2];
+                for (int side = 0; side < 2; ++side) {
+                    const double dud = side ? (Uv[iU + se] - Uv[iU]) / h[e] : (Uv[iU] - Uv[iU - se]) / h[e];
+                    const std::size_t ie = side ? iE + LEs[e] : iE;
+                    const double due = (UPe[ie] - UPe[ie - LEs[d]]) / hd;
+                    const std::size_t c3 = side ? cm + ce : cm - ce, c4 = side ? iC + ce : iC - ce;
+                    const double emu_e = 0.25 * (EMU[cm] + EMU[iC] + EMU[c3] + EMU[c4]);
+                    tau[side] = emu_e * (dud + due);
+                }
+                visc += (tau[1] - tau[0]) / h[e];
+            };
+            shear(e1, UP1, L1s, iE1);
+            shear(e2, UP2, L2s, iE2);
+            const double dpdx = (P[rc] - P[rc - Rs[d]]) / hd;
+            double Fs = 0, Ks = 0;
+            Fs += wb * SF[rc - Rs[d]];
+            Ks += wb * SC[rc - Rs[d]];
+            Fs += wa * SF[rc];
+            Ks += wa * SC[rc];
+            const double a = er_f + dt * Ks;
+            UST[fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * gd - Fs);
+            DC[fr] = dt * eps_f / a;
+        };
+        // Owner computes: each face writes only its own ustar, dcoef, erf. One task per few rows.
+        const std::size_t rows = std::size_t(L.N[1]) * std::size_t(L.N[2]);
+        parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
+            for (std::size_t row = rb; row < re; ++row) {
+                const int j = int(row % std::size_t(L.N[1])), k = int(row / std::size_t(L.N[1]));
+                if constexpr (d != 0) {
+                    const int fd = d == 1 ? j : k;
+                    if (fd == 0 || fd == n[d]) {
+                        for (int i = 0; i < L.N[0]; ++i)
+                            general(i, j, k);
                         continue;
                     }
-                    const double uf = U[L.at(f)];
-                    // Convection: sum over the six faces of the momentum control volume.
-                    double conv = 0;
-                    for (int e = 0; e < 3; ++e) {
-                        for (int side = 0; side < 2; ++side) {
-                            double ms;
-                            std::array<int, 3> lo = f; // node below the CV face (in e)
-                            if (e == d) {
-                                lo[d] += side - 1;
-                                auto a1 = lo, a2 = lo;
-                                a2[d] += 1;
-                                ms = 0.5 * (m.fp[d][L.at(a1)] + m.fp[d][L.at(a2)]);
-                            } else {
-                                lo[e] += side - 1;
-                                const Lattice& Le = m.fl[e];
-                                std::array<int, 3> q1 = f, q2 = f;
-                                q1[d] -= 1;
-                                q1[e] += side;
-                                q2[e] += side;
-                                ms = 0.5 * (m.fp[e][Le.at(q1)] + m.fp[e][Le.at(q2)]);
-                            }
-                            auto a = lo, b2 = lo, c2 = lo;
-                            a[e] -= 1;
-                            b2[e] += 1;
-                            c2[e] += 2;
-                            const double us = tvd(ms, U[L.at(a)], U[L.at(lo)], U[L.at(b2)], U[L.at(c2)]);
-                            conv += (side ? ms : -ms) * (us - uf);
-                        }
-                    }
-                    conv /= V;
-                    // Viscous stress divergence.
-                    double visc = 0;
-                    {
-                        // Normal stress at the cell centres above and below.
-                        auto f1 = f;
-                        f1[d] += 1;
-                        auto f0 = f;
-                        f0[d] -= 1;
-                        const double tp = m.emu[CL.at(cp)] * (2 * (U[L.at(f1)] - uf) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cp)]);
-                        const double tm = m.emu[CL.at(cm)] * (2 * (uf - U[L.at(f0)]) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cm)]);
-                        visc += (tp - tm) / h[d];
-                    }
-                    for (int e = 0; e < 3; ++e) {
-                        if (e == d)
-                            continue;
-                        const Lattice& Le = m.fl[e];
-                        double tau[2];
-                        for (int side = 0; side < 2; ++side) {
-                            auto fa = f, fb = f;
-                            if (side) fb[e] += 1; else fa[e] -= 1;
-                            const double dud = (U[L.at(fb)] - U[L.at(fa)]) / h[e];
-                            std::array<int, 3> q1 = f, q2 = f; // u_e at the edge, either side in d
-                            q1[e] += side;
-                            q2[e] += side;
-                            q1[d] -= 1;
-                            const double due = (m.up[e][Le.at(q2)] - m.up[e][Le.at(q1)]) / h[d];
-                            // eps mu on the edge: mean of the four cells around it.
-                            auto c1 = cm, c2 = cp, c3 = cm, c4 = cp;
-                            c3[e] += side ? 1 : -1;
-                            c4[e] += side ? 1 : -1;
-                            const double emu_e = 0.25 * (m.emu[CL.at(c1)] + m.emu[CL.at(c2)] + m.emu[CL.at(c3)] + m.emu[CL.at(c4)]);
-                            tau[side] = emu_e * (dud + due);
-                        }
-                        visc += (tau[1] - tau[0]) / h[e];
-                    }
-                    // Pressure gradient (outlet: Dirichlet value on the face, half a cell away).
-                    double dpdx;
-                    if (below_in && above_in)
-                        dpdx = (s.p[ce(cp)] - s.p[ce(cm)]) / h[d];
-                    else if (above_in)
-                        dpdx = (s.p[ce(cp)] - m.patch_at(d, false, cp)->pressure) / (0.5 * h[d]);
-                    else
-                        dpdx = (m.patch_at(d, true, cm)->pressure - s.p[ce(cm)]) / (0.5 * h[d]);
-                    // Drag reaction: the cells' force density and coefficient, shared to faces.
-                    double Fs = 0, Ks = 0;
-                    if (below_in) {
-                        const double w = share(d, cm, true);
-                        Fs += w * s.solid_force[d][ce(cm)];
-                        Ks += w * s.solid_coef[ce(cm)];
-                    }
-                    if (above_in) {
-                        const double w = share(d, cp, false);
-                        Fs += w * s.solid_force[d][ce(cp)];
-                        Ks += w * s.solid_coef[ce(cp)];
-                    }
-                    const double a = er_f + dt * Ks;
-                    m.ustar[d][fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * g[d] - Fs);
-                    m.dcoef[d][fr] = dt * eps_f / a;
                 }
-        }, 1);
+                int i0 = 0, i1 = L.N[0];
+                if constexpr (d == 0) {
+                    general(0, j, k);
+                    general(n[0], j, k);
+                    i0 = 1;
+                    i1 = n[0];
+                }
+                const std::size_t fr0 = L.raw({i0, j, k}), iU0 = L.at(i0, j, k), iC0 = CL.at(i0, j, k);
+                const std::size_t rc0 = grid.cell(i0, j, k), iE10 = L1.at(i0, j, k), iE20 = L2.at(i0, j, k);
+                for (int i = i0; i < i1; ++i) {
+                    const std::array<int, 3> f{i, j, k};
+                    const std::size_t o = std::size_t(i - i0);
+                    // Drag-reaction share (see `share`): half, unless the far face of the cell is
+                    // a wall or inlet, which only happens next to the boundary.
+                    std::array<int, 3> cm = f;
+                    cm[d] -= 1;
+                    const double wb = f[d] > 1 ? 0.5 : share(d, cm, true);
+                    const double wa = f[d] + 1 < n[d] ? 0.5 : share(d, f, false);
+                    fast(fr0 + o, iU0 + o, iC0 + o, rc0 + o, iE10 + o, iE20 + o, wb, wa);
+                }
+            }
+        }, 4);
     };
     predict.template operator()<0>();
     predict.template operator()<1>();

@@ -24,14 +24,20 @@
 //          = -[V (eps rho^n - M_old)/dt + sum_f F*_f],   psi = M/(R T),  D_f = dt eps_f / a_f,
 //    symmetric positive definite (compressibility makes it so even without an outlet), stored by
 //    diagonals and solved by preconditioned conjugate gradients warm-started from the previous
-//    correction: Jacobi, or (GasParams::ic_preconditioner) IC(0) per fixed slab of 8 z planes,
-//    which cuts the iterations ~2.5x on the study grids. Work and reductions go by slab, not by
-//    thread, so the result is bit-identical for any thread count;
+//    correction: Jacobi, or (GasParams::ic_preconditioner) IC(0) per fixed block of whole x rows
+//    (~4096 cells), which cuts the iterations ~2.5x on the study grids. Work and reductions go by
+//    block, not by thread, so the result is bit-identical for any thread count;
 //  - the published state is exactly mass conservative: F_f = (eps rho)_f u_f A,
 //    CellMass = CellMassOld - dt/V sum F, rho = CellMass/eps, P = rho R T / M. The pressure thus
 //    differs from the linear solve by the solver residual only (tolerance `GasParams::tolerance`,
 //    relative to the cell mass rate V M/dt).
 // Boundary conditions per patch (components/gas_boundary.hpp) through two ghost layers.
+//
+// Where the time goes (Geldart-B grid 150x40x5, packed bed, bench/README.md): the momentum
+// predictor was ~1300 instructions per face with every index decoded per face; interior faces now
+// run a row loop with fixed strides (same arithmetic, bit-identical), boundary faces keep the
+// general code. The pressure CG is now the larger part: ~30 iterations, each one operator
+// application and one pair of triangular sweeps, whose recursion along x is latency bound.
 #include "components/coupling_fields.hpp"
 #include "components/gas_boundary.hpp"
 #include "components/gas_fields.hpp"

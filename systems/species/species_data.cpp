@@ -9,22 +9,23 @@
 namespace fb::species {
 
 namespace {
-const std::string iupac = "IUPAC 2013 atomic weights";
-const std::string nist = "NIST WebBook 293.15 K, 0.1 MPa";
+const std::string iupac = "IUPAC standard atomic weights";
+const std::string nist = "dilute-gas correlation at 293.15 K";
 } // namespace
 
 SpeciesTable builtin_species_table() {
     SpeciesTable t;
     // clang-format off
     t.species = {
-        {"N2",  28.0134e-3,  17.58e-6, 107, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
+        {"N2",  28.0134e-3,  17.56e-6, 107, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
         {"CO2", 44.0095e-3,  14.68e-6, 222, iupac + "; " + nist + " (Fenghour et al. 1998); White Table 1-2"},
-        {"O2",  31.9988e-3,  20.30e-6, 139, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
-        {"Ar",  39.948e-3,   22.27e-6, 144, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
+        {"O2",  31.9988e-3,  20.25e-6, 139, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
+        {"Ar",  39.948e-3,   22.29e-6, 144, iupac + "; " + nist + " (Lemmon & Jacobsen 2004); White Table 1-2"},
         {"He",  4.002602e-3, 19.62e-6,  79, iupac + "; " + nist + " (Arp et al. 1998); Sutherland fit"},
     };
     t.pairs = {
-        {"CO2", "N2", 1.65e-5, "SPEC.md §3 (Tan, Roghair & van Sint Annaland 2017)"},
+        {"CO2", "N2", 1.65e-5, "SPEC.md §3 (Tan, Roghair & van Sint Annaland 2017); Fuller et al. "
+                               "1969 estimate at 293.15 K, 1 atm: 1.58e-5 (+-5 %)"},
         {"O2",  "N2", 2.02e-5, "Marrero & Mason 1972"},
         {"Ar",  "N2", 1.94e-5, "Marrero & Mason 1972"},
         {"He",  "N2", 6.87e-5, "Marrero & Mason 1972"},

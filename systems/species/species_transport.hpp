@@ -40,6 +40,17 @@
 // the cell's own y (zero gradient; outlet backflow takes the cell composition). No diffusive flux
 // crosses the boundary (Danckwerts inlet: the injected tracer is exactly F y_in dt). The boundary
 // fluxes of every step go into the TracerBudget, so initial + injected = inside + out.
+//
+// Subnormal fractions: not flushed, by measurement (issue #5). Ahead of a plume the implicit
+// diffusion leaves a shell of cells a few cells thick whose y has decayed to subnormal values
+// (< 2.2e-308), which x86 arithmetic handles slowly. Measured on the Geldart-B grid (30 000
+// cells, 1 thread, the bench_species flow with its 4 x 5 CO2 nozzle, 300 gas steps): 900 cells
+// (3 %) are subnormal on average, 1 140 at most, and the step costs 7.19 / 7.06 ms with them
+// against 7.39 / 7.18 ms with flush-to-zero and denormals-are-zero set (two repetitions): no
+// measurable difference. Only a field that is subnormal almost everywhere costs more (+33 %,
+// 5.05 -> 6.72 ms per step), which a run does not produce. Flushing would also have to be done
+// in a mass-conserving way (the flushed mass moved to the carrier) to keep the tracer budget
+// exact, so it is not worth its complexity.
 #include "components/gas_boundary.hpp"
 #include "components/gas_fields.hpp"
 #include "components/grid.hpp"

@@ -24,6 +24,7 @@ BubbleRecords run(double E, double B) {
     s.snapshot_every = 0;
     BubbleAnalyser an(s);
     BubbleRecords rec;
+    BubbleTrackState st;
     for (int n = 0; n <= 30; ++n) {
         const double t = n * dt;
         auto b = test::dense_bed(40, 100, h);
@@ -36,7 +37,7 @@ BubbleRecords run(double E, double B) {
         const double N = E + B * std::exp(-K * t);
         for (std::size_t c = 0; c < b.size(); ++c)
             b.conc[c] = b.eps[c] > 0.85 ? N / (1000 * vg) : E / (1000 * vg);
-        an.analyse(b, t, rec);
+        an.analyse(b, t, rec, st);
     }
     return rec;
 }
@@ -106,4 +107,74 @@ TEST_CASE("window rule: detachment to the top fraction of the bed") {
     CHECK(w.begin == 2); // first sample after the last attached one
     CHECK(w.end == 8);   // z_top = 0.084 m > 80 % of 0.1 m first at i = 8
     CHECK(w.ended_by == "top");
+}
+
+TEST_CASE("local K_be against a cloud: the driving force is C_b - C_cloud") {
+    // Why: SPEC §4 asks for K_be(t) with C_e taken as the bulk emulsion and as each cloud.
+    // Hand-worked series: constant gas volume V, clouds at alpha C_b, and
+    //   d(C_b V)/dt = -K (C_b - alpha C_b) V   =>   C_b = C_0 exp(-K (1 - alpha) t).
+    // Against cloud alpha the local K is K (centred-difference error (k dt)^2 / 6 with
+    // k = K (1 - alpha)); against the bulk C_e = 0 it is K (1 - alpha).
+    const double V = 2e-8, alpha = 0.7, alpha2 = 0.625;
+    TrackSeries s;
+    for (int i = 0; i < 20; ++i) {
+        const double t = i * dt, cb = 0.04 * std::exp(-K * (1 - alpha) * t);
+        s.t.push_back(t);
+        s.c_b.push_back(cb);
+        s.gas_volume.push_back(V);
+        s.content.push_back(1000 * cb * V);
+        s.d_b.push_back(5e-3);
+        s.z_top.push_back(0.0);
+        s.bed_height.push_back(0.1);
+        s.c_e.push_back(0.0);
+        s.attached.push_back(0);
+        s.at_surface.push_back(0);
+    }
+    s.c_cloud.assign(2, {});
+    for (double cb : s.c_b) {
+        s.c_cloud[0].push_back(alpha2 * cb);
+        s.c_cloud[1].push_back(alpha * cb);
+    }
+    const Window w = fit_window(s, WindowRule{});
+    REQUIRE(w.size() == 20);
+    const auto L = local_kbe(s, w);
+    const double k = K * (1 - alpha), bound = (k * dt) * (k * dt) / 6;
+    REQUIRE(L.mean_cloud.size() == 2);
+    CHECK(std::abs(L.mean_cloud[1] / K - 1) <= 1.05 * bound);
+    CHECK(std::abs(L.mean_bulk / k - 1) <= 1.05 * bound);
+    // The 62.5 % cloud: the same dN/dt over a larger driving force (1 - 0.625) C_b.
+    CHECK(std::abs(L.mean_cloud[0] / (k / (1 - alpha2)) - 1) <= 1.05 * bound);
+    // Constant volume: all of d(C_b V_b)/dt is the concentration part.
+    for (std::size_t i = 0; i < L.t.size(); ++i) {
+        CHECK(L.c_dv_dt[i] == 0.0);
+        CHECK(L.v_dc_dt[i] == doctest::Approx(L.dn_dt[i]).epsilon(1e-12));
+    }
+    MESSAGE("cloud K_be " << L.mean_cloud[1] << " (exact " << K << "), bulk " << L.mean_bulk
+                          << " (exact " << k << ")");
+}
+
+TEST_CASE("main track: the bubble that carries the tracer, not the longest-lived one") {
+    // Why: in a run the bed may bubble before the injection; those bubbles carry no tracer and
+    // must not be taken for the injected one, however long they live.
+    std::vector<BubbleRecord> r;
+    for (int i = 0; i < 10; ++i) { // id 1: 10 records, no tracer
+        BubbleRecord b;
+        b.id = 1;
+        b.threshold = 0.85;
+        b.time = i * dt;
+        r.push_back(b);
+    }
+    for (int i = 0; i < 4; ++i) { // id 2: 4 records with tracer
+        BubbleRecord b;
+        b.id = 2;
+        b.threshold = 0.85;
+        b.time = (10 + i) * dt;
+        b.c_b = 0.04 * std::exp(-K * i * dt);
+        r.push_back(b);
+    }
+    CHECK(main_track(r, 0.85) == 2);
+    CHECK(main_track(r, 0.80) == 0);
+    for (auto& b : r)
+        b.c_b = 0; // no tracer anywhere: the longest track
+    CHECK(main_track(r, 0.85) == 1);
 }

@@ -54,7 +54,7 @@ BubbleRecords simulate(int threads) {
     g.h = {1e-3, 1e-3, 1e-3};
     w.cells().resize(g.cells());
     w.add_fields<gas::VolumeFraction, gas::Density, TestTracerMassFraction>();
-    w.emplace<BubbleRecords>();
+    emplace_bubble_resources(w);
     BubbleAnalysisConfig cfg;
     cfg.interval = 2e-3;
     cfg.settings.thresholds = {0.85, 0.8};

@@ -81,3 +81,40 @@ TEST_CASE("detachment, coalescence and eruption events") {
     step(0.012, {}, 40);
     CHECK(count(ev, "erupted") == 1);
 }
+
+TEST_CASE("break-up: a bubble that splits keeps its id in the larger part; a lost one vanishes") {
+    // Why: break-up at the surface is one of the recorded events; the larger child must carry the
+    // track (so the K_be series goes on) and the smaller one start a new id with parent = the
+    // old id. A bubble that disappears inside the bed (no successor, not at the surface) is
+    // `vanished`, not `erupted`.
+    BubbleTracker tr;
+    std::vector<BubbleEvent> ev;
+    auto step = [&](double t, std::vector<Void> voids) {
+        auto b = test::dense_bed(30, 60, h);
+        for (const auto& v : voids)
+            test::paint(b, v);
+        auto L = label_bubbles(b, LabelOptions{}, t);
+        tr.update(t, h, L.label, L.bubbles, ev);
+        return L.bubbles;
+    };
+    const auto one = step(0.0, {Void{15e-3, 20e-3, 6e-3, 4e-3}});
+    REQUIRE(one.size() == 1);
+    // Two parts, both overlapping the parent: the left one larger.
+    const auto two = step(2e-3, {Void{12e-3, 21e-3, 3.2e-3, 3.2e-3}, Void{19.5e-3, 21e-3, 2e-3, 2e-3}});
+    REQUIRE(two.size() == 2);
+    CHECK(two[0].cells > two[1].cells);
+    CHECK(two[0].id == one[0].id);
+    CHECK(two[1].id == 2);
+    REQUIRE(count(ev, "split") == 1);
+    for (const auto& e : ev)
+        if (e.kind == "split") {
+            CHECK(e.id == 2);
+            CHECK(e.other == one[0].id);
+        }
+    // The small one is gone the next time, deep in the bed: vanished.
+    const auto last = step(4e-3, {Void{12e-3, 22e-3, 3.2e-3, 3.2e-3}});
+    REQUIRE(last.size() == 1);
+    CHECK(last[0].id == one[0].id);
+    CHECK(count(ev, "vanished") == 1);
+    CHECK(count(ev, "erupted") == 0);
+}

@@ -85,3 +85,58 @@ TEST_CASE("truncated, corrupted, foreign-version and foreign-scenario checkpoint
     CHECK(read_checkpoint_header(path).scenario == "free-fall");
     fs::remove(path);
 }
+
+namespace {
+// One resource whose layout is switched at run time: what an older build wrote (16 bytes) and
+// what this build reads (8 bytes), or the other way round.
+struct LayoutProbe {
+    static constexpr std::string_view name = "layout_probe";
+    static inline int doubles = 1;
+    double v[2] = {1, 2};
+    void save(std::ostream& os) const {
+        os.write(reinterpret_cast<const char*>(v), static_cast<std::streamsize>(8 * doubles));
+    }
+    void load(std::istream& is) {
+        is.read(reinterpret_cast<char*>(v), static_cast<std::streamsize>(8 * doubles));
+    }
+};
+
+void expect_layout_refusal(int written, int read) {
+    const std::string path = "test_ckpt_layout.ckpt";
+    CheckpointHeader h;
+    h.version = checkpoint_format_version;
+    h.scenario = "layout";
+    LayoutProbe::doubles = written;
+    World out;
+    out.emplace<LayoutProbe>();
+    write_checkpoint(path, out, h);
+    LayoutProbe::doubles = read;
+    World in;
+    in.emplace<LayoutProbe>();
+    try {
+        read_checkpoint(path, in);
+        FAIL("a checkpoint of another resource layout was accepted");
+    } catch (const CheckpointError& e) {
+        CHECK(std::string(e.what()).find("'layout_probe' has another layout") != std::string::npos);
+    }
+    fs::remove(path);
+}
+} // namespace
+
+TEST_CASE("a resource written in another layout is refused by name, not misread") {
+    expect_layout_refusal(2, 1); // 16 bytes written, 8 read: bytes left over
+    expect_layout_refusal(1, 2); // 8 bytes written, 16 read: a short read
+    // The same layout loads (the check itself does not refuse good files).
+    LayoutProbe::doubles = 2;
+    World out;
+    out.emplace<LayoutProbe>();
+    CheckpointHeader h;
+    h.version = checkpoint_format_version;
+    h.scenario = "layout";
+    write_checkpoint("test_ckpt_layout.ckpt", out, h);
+    World in;
+    in.emplace<LayoutProbe>().v[1] = 0;
+    read_checkpoint("test_ckpt_layout.ckpt", in);
+    CHECK(in.get<LayoutProbe>().v[1] == 2.0);
+    fs::remove("test_ckpt_layout.ckpt");
+}

@@ -218,7 +218,7 @@ TEST_CASE("coupled gas step is bit-identical with 1 and 2 threads") {
 }
 
 // Why: the block incomplete-Cholesky preconditioner (GasParams::ic_preconditioner) factors fixed
-// slabs of z planes, not per thread, so it must also give bit-identical results with 1 and 2
+// blocks of x rows, not per thread, so it must also give bit-identical results with 1 and 2
 // threads, reach the same solver tolerance and keep the exact mass balance.
 TEST_CASE("block-IC pressure solve is bit-identical with 1 and 2 threads and conservative") {
     std::vector<double> res[2];
@@ -239,6 +239,45 @@ TEST_CASE("block-IC pressure solve is bit-identical with 1 and 2 threads and con
         CHECK(st.last_error < w->get<gas::GasParams>().tolerance);
         for (double v : w->span<gas::Pressure>().span()) res[th - 1].push_back(v);
         for (double v : w->span<gas::VelocityZ>().span()) res[th - 1].push_back(v);
+    }
+    CHECK(res[0] == res[1]);
+}
+
+// Why: STYLE §11 on a grid large enough that the work really splits: 40 x 8 x 26 = 8 320 cells
+// give the pressure solve two IC blocks (~4096 cells each) that run as separate tasks, and the
+// predictor and the mapping several row tasks, so this checks that the block partition, not the
+// thread count, fixes the arithmetic (the small box above runs as one task). It also keeps the
+// exact mass balance and the solver tolerance with the block preconditioner.
+TEST_CASE("gas step on a grid of several solver blocks is bit-identical with 1 and 2 threads") {
+    std::vector<double> res[2];
+    for (int th = 1; th <= 2; ++th) {
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, std::size_t(th));
+        const Grid g = make_grid({40, 8, 26}, {1e-3, 1e-3, 1e-3});
+        auto w = gas_world(g, mu_n2, {0, 0, -9.81});
+        lattice_bed(*w, g, 5e-4, 2e-3, 8e-3);
+        auto& bc = w->get<gas::GasBoundary>();
+        bc.patches = {inlet(g, BoundaryFace::z_lo, 0.1), outlet(g, BoundaryFace::z_hi)};
+        Schedule s(*w);
+        s.add<coupling::PorosityMap>();
+        s.add<gas::GasStep>();
+        s.add<coupling::GasToCells>();
+        s.add<coupling::DragForces>(drag::GidaspowCombined{});
+        s.build();
+        double t = 0;
+        std::int64_t k = 0;
+        for (int i = 0; i < 20; ++i) {
+            shake(*w, t);
+            run_steps(s, 1, 1e-5, t, k);
+        }
+        const auto& st = w->get<gas::PressureSolverStats>();
+        CHECK(st.max_continuity_residual < 1e-12);
+        CHECK(st.last_error < w->get<gas::GasParams>().tolerance);
+        CHECK(st.last_iterations > 0);
+        for (double v : w->span<gas::Pressure>().span()) res[th - 1].push_back(v);
+        for (double v : w->span<gas::VelocityX>().span()) res[th - 1].push_back(v);
+        for (double v : w->span<gas::VelocityZ>().span()) res[th - 1].push_back(v);
+        auto fd = w->span<particle::DragForce>();
+        for (std::size_t a = 0; a < fd.size(); ++a) res[th - 1].push_back(fd(a, 2));
     }
     CHECK(res[0] == res[1]);
 }

@@ -1,0 +1,104 @@
+// `fluidbed report` without gnuplot, and its tracer budget table, on a synthetic run directory.
+// A process of its own: the gnuplot probe is made once per process, so PATH is emptied before it.
+#include "synthetic.hpp"
+#include "engine/io/plot.hpp"
+#include "scenarios/cli/report.hpp"
+#include "systems/bubbles/analysis.hpp"
+#include "systems/bubbles/bubble_io.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using namespace fb;
+using namespace fb::bubbles;
+using fb::bubbles::test::Void;
+
+namespace {
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+// A run directory with a bubble rising one cell per output and a series.csv whose tracer
+// columns are made up: initial 1e-9 kg, then 5e-9 kg injected, 2e-9 kg out and 3.9e-9 kg
+// inside at the end, so the balance is 1 + 5 - 3.9 - 2 = 0.1e-9 kg, 0.1 / 6 = 1.667e-2 of
+// initial + injected.
+fs::path make_run(const std::string& name) {
+    const fs::path dir = fs::temp_directory_path() / name;
+    fs::remove_all(dir);
+    AnalysisSettings s;
+    s.snapshot_every = 2;
+    const BubbleAnalyser an(s);
+    BubbleRecords rec;
+    BubbleTrackState st;
+    for (int n = 0; n < 12; ++n) {
+        auto b = test::dense_bed(20, 40, 1e-3);
+        test::paint(b, Void{10e-3, 6e-3 + n * 1e-3, 3e-3, 3e-3, 1.0, 0.05 * std::exp(-30.0 * n * 2e-3)});
+        an.analyse(b, n * 2e-3, rec, st);
+    }
+    AnalysisMeta m;
+    m.u_mf = 0.22;
+    m.interval = 2e-3;
+    write_bubble_outputs(dir.string(), rec, m);
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\nrun.dt = 1e-05  # [s]\n";
+    std::ofstream(dir / "series.csv")
+        << "step,time [s],CO2_injected [kg],CO2_inside [kg],CO2_out [kg],CO2_balance [-]\n"
+        << "0,0,0,1e-09,0,0\n"
+        << "100,0.001,3e-09,3.5e-09,5e-10,0\n"
+        << "200,0.002,5e-09,3.9e-09,2e-09,0.016666666666666666\n";
+    return dir;
+}
+} // namespace
+
+TEST_CASE("report without gnuplot: a message and the .dat/.gp pair instead of each plot") {
+    // Why: gnuplot is optional (README); the report must still be complete and say how to make
+    // the plots.
+    REQUIRE(setenv("PATH", "/nonexistent-fb-test", 1) == 0);
+    REQUIRE(plot::gnuplot_terminal().empty());
+    const fs::path dir = make_run("fb_test_report_no_gnuplot");
+    const auto rep = cli::write_report(dir.string());
+    CHECK(rep.plots == 0);
+    const std::string md = slurp(rep.markdown);
+    CHECK(md.find("gnuplot not found") != std::string::npos);
+    CHECK(md.find("report/d_b_0.85.dat") != std::string::npos);
+    CHECK(fs::file_size(dir / "report" / "d_b_0.85.dat") > 0);
+    CHECK(fs::file_size(dir / "report" / "d_b_0.85.gp") > 0);
+    CHECK_FALSE(fs::exists(dir / "report" / "d_b_0.85.png"));
+    // The pictures do not need gnuplot.
+    CHECK(rep.pictures > 0);
+    CHECK(fs::exists(dir / "pictures" / "eps_0000.0000ms.png"));
+    CHECK(slurp(rep.html).find("gnuplot not found") != std::string::npos);
+}
+
+TEST_CASE("tracer budget: initial + injected = inside + out, from series.csv") {
+    // Why: SPEC §4's bookkeeping; the numbers must be the first and last samples and the balance
+    // their difference (values above).
+    const fs::path dir = make_run("fb_test_report_budget");
+    const auto sp = cli::tracer_species((dir / "series.csv").string());
+    REQUIRE(sp.size() == 1);
+    CHECK(sp[0] == "CO2");
+    const auto b = cli::tracer_budget((dir / "series.csv").string(), "CO2");
+    REQUIRE(b.found);
+    CHECK(b.initial == doctest::Approx(1e-9).epsilon(1e-12));
+    CHECK(b.injected == doctest::Approx(5e-9).epsilon(1e-12));
+    CHECK(b.inside == doctest::Approx(3.9e-9).epsilon(1e-12));
+    CHECK(b.out == doctest::Approx(2e-9).epsilon(1e-12));
+    CHECK(b.residual == doctest::Approx(1e-10).epsilon(1e-9));
+    CHECK(b.relative == doctest::Approx(1.0 / 60).epsilon(1e-9));
+    CHECK(b.t_last == 0.002);
+    const auto rep = cli::write_report(dir.string());
+    CHECK(rep.budgets == 1);
+    const std::string md = slurp(rep.markdown);
+    CHECK(md.find("## Tracer budget") != std::string::npos);
+    CHECK(md.find("| injected through the inlets | 5.000000e-09 | 1.136118e-07 |") != std::string::npos);
+    CHECK(md.find("| balance: initial + injected - inside - out | 1.000000e-10 |") != std::string::npos);
+    CHECK(md.find("| balance / (initial + injected) | 1.667e-02 |  |") != std::string::npos);
+}

@@ -1,0 +1,554 @@
+// Numerical stability on hard cases (issue #8 item 5), on small programmatic scenes that run in
+// a fraction of a second: cells that empty completely and pack to the densest state, particles
+// exactly on cell faces and in corners, the 6 m/s jet through a frozen packed bed, a gas step at
+// and past its Courant limit, and stiff contacts near the time-step limit. Each case must stay
+// bounded and conservative, or stop with a PhysicsError naming the step, the system and the field.
+#include "stability_util.hpp"
+
+#include "components/coupling_fields.hpp"
+#include "components/dem_fields.hpp"
+#include "components/gas_boundary.hpp"
+#include "components/grid.hpp"
+#include "components/world_params.hpp"
+#include "engine/errors.hpp"
+#include "engine/schedule.hpp"
+#include "systems/coupling/coupling.hpp"
+#include "systems/dem/linear_spring_dashpot.hpp"
+#include "systems/dem/neighbor_search.hpp"
+#include "systems/dem/overlap_guard.hpp"
+#include "systems/dem/particle_contacts.hpp"
+#include "systems/dem/safety.hpp"
+#include "systems/dem/setup.hpp"
+#include "systems/dem/wall_contacts.hpp"
+#include "systems/gas/gas_step.hpp"
+#include "systems/integration/velocity_verlet.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <functional>
+#include <cstdlib>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+using namespace fb;
+using gas::BoundaryFace;
+using gas::BoundaryType;
+
+namespace {
+
+constexpr double p_atm = 101325.0, m_n2 = 0.0280134, mu_n2 = 1.76e-5;
+
+double sphere_volume(double d) { return std::numbers::pi / 6 * d * d * d; }
+
+Grid make_grid(std::array<int, 3> n, std::array<double, 3> h) {
+    Grid g;
+    g.n = n;
+    g.h = h;
+    return g;
+}
+
+// A gas world with the coupling fields and particle columns for frozen particles.
+std::unique_ptr<World> gas_world(const Grid& g) {
+    auto w = std::make_unique<World>();
+    w->emplace<Gravity>().g = {0, 0, -9.81};
+    w->emplace<Domain>().hi = {g.n[0] * g.h[0], g.n[1] * g.h[1], g.n[2] * g.h[2]};
+    gas::setup_gas(*w, g, p_atm, m_n2, mu_n2);
+    coupling::setup_coupling(*w);
+    w->add_fields<particle::Position, particle::Velocity, particle::Diameter>();
+    return w;
+}
+
+void add_particle(World& w, std::array<double, 3> x, double d) {
+    const std::size_t i = w.particles().size();
+    w.particles().resize(i + 1);
+    w.span<particle::Position>().set(i, x);
+    w.span<particle::Diameter>()[i] = d;
+}
+
+// Face-centred cubic packing (the densest packing of equal spheres, solid fraction
+// pi / (3 sqrt 2) = 0.7405) of spheres of diameter d in [0, X) x [0, Y) x [z0, z1).
+void fcc_block(World& w, double d, double X, double Y, double z0, double z1) {
+    const double a = d * std::sqrt(2.0); // cubic cell edge: 4 spheres per a^3
+    const int nx = int(std::floor(X / a + 1e-9)), ny = int(std::floor(Y / a + 1e-9));
+    const int nz = int(std::floor((z1 - z0) / a + 1e-9));
+    const double basis[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+    for (int k = 0; k < nz; ++k)
+        for (int j = 0; j < ny; ++j)
+            for (int i = 0; i < nx; ++i)
+                for (const auto& b : basis)
+                    add_particle(w,
+                                 {(i + b[0] + 0.25) * a, (j + b[1] + 0.25) * a,
+                                  z0 + (k + b[2] + 0.25) * a},
+                                 d);
+}
+
+double solid_volume_cells(World& w) {
+    const Grid& g = w.get<Grid>();
+    auto eps = w.span<gas::VolumeFraction>();
+    double s = 0;
+    for (std::size_t c = 0; c < g.cells(); ++c)
+        s += (1 - eps[c]) * g.volume();
+    return s;
+}
+
+double solid_volume_particles(World& w) {
+    auto d = w.span<particle::Diameter>();
+    double s = 0;
+    for (std::size_t i = 0; i < d.size(); ++i)
+        s += sphere_volume(d[i]);
+    return s;
+}
+
+void run_gas(Schedule& s, int steps, double dt, std::int64_t& k, const std::function<void()>& after) {
+    for (int i = 0; i < steps; ++i) {
+        StepContext ctx;
+        ctx.step = k;
+        ctx.time = double(k) * dt;
+        ctx.dt = dt;
+        s.run_step(ctx);
+        ++k;
+        if (after)
+            after();
+    }
+}
+
+// Gas mass in the box and the net inflow of one step through the z faces (the only open ones).
+double gas_mass(World& w) {
+    auto m = w.span<gas::CellMass>();
+    double s = 0;
+    for (std::size_t c = 0; c < m.size(); ++c)
+        s += m[c];
+    return s * w.get<Grid>().volume();
+}
+
+double z_inflow(World& w, double dt) {
+    const Grid& g = w.get<Grid>();
+    auto f = w.span<gas::MassFluxZ>();
+    const std::size_t layer = std::size_t(g.n[0]) * g.n[1], top = layer * g.n[2];
+    double in = 0;
+    for (std::size_t q = 0; q < layer; ++q)
+        in += f[q] - f[top + q];
+    return dt * in;
+}
+
+gas::BoundaryPatch patch(const Grid& g, BoundaryFace f, BoundaryType t) {
+    return gas::whole_face_patch(g.n, f, t);
+}
+
+} // namespace
+
+// Why: the porosity of a cell must stay in (0, 1] when cells empty completely (eps = 1 exactly,
+// not 1 - 1e-17) and when they pack to the densest state (FCC, solid fraction 0.7405, just inside
+// the clamp at 1 - eps_min = 0.75), and squeezing beyond that must be relieved conservatively by
+// the clamp or, when the grid cannot hold the solid at all, stop with a PhysicsError naming the
+// step, porosity_map and eps_g. Solid volume is conserved to round-off (a sum of ~1e3 terms:
+// 1e-13 relative).
+TEST_CASE("empty cells, densest packing and over-packing: 0 < eps <= 1, solid conserved") {
+    const Grid g = make_grid({4, 4, 8}, {1e-3, 1e-3, 1e-3});
+    auto w = gas_world(g);
+    const double d = 5e-4;
+    fcc_block(*w, d, 4e-3, 4e-3, 0.0, 2.9e-3); // bottom ~3 cells FCC, top 5 cells empty
+    Schedule s(*w);
+    s.add<coupling::PorosityMap>();
+    s.build();
+    std::int64_t k = 0;
+    run_gas(s, 1, 1e-5, k, {});
+    auto eps = w->span<gas::VolumeFraction>();
+    double eps_min = 1, empty_max = 0;
+    for (std::size_t c = 0; c < g.cells(); ++c) {
+        eps_min = std::min(eps_min, eps[c]);
+        if (c >= g.cell(0, 0, 4))
+            empty_max = std::max(empty_max, 1 - eps[c]);
+    }
+    MESSAGE("FCC block: " << w->particles().size() << " particles, eps_min = " << eps_min
+                          << ", clamp sweeps " << w->get<coupling::PorosityLimits>().sweeps);
+    CHECK(empty_max == 0.0); // cells no particle reaches: eps exactly 1
+    CHECK(eps_min > 0.25);
+    CHECK(eps_min < 0.30); // the packing is really dense (FCC: 0.2595 in the bulk)
+    CHECK(std::abs(solid_volume_cells(*w) / solid_volume_particles(*w) - 1) < 1e-13);
+
+    // Squeezed: the same particles compressed by 1.25 in z (solid fraction 0.93 in the bulk,
+    // overlapping spheres): the clamp must move the excess up into the empty cells.
+    auto x = w->span<particle::Position>();
+    for (std::size_t i = 0; i < x.size(); ++i)
+        x(i, 2) /= 1.25;
+    run_gas(s, 1, 1e-5, k, {});
+    const auto& lim = w->get<coupling::PorosityLimits>();
+    double lo = 1, hi = 0;
+    for (std::size_t c = 0; c < g.cells(); ++c) {
+        lo = std::min(lo, eps[c]);
+        hi = std::max(hi, eps[c]);
+    }
+    MESSAGE("squeezed: eps in [" << lo << ", " << hi << "], sweeps " << lim.sweeps << ", moved "
+                                 << lim.moved << " m^3");
+    CHECK(lim.sweeps > 0);
+    CHECK(lo >= 0.25);
+    CHECK(hi <= 1.0);
+    CHECK(std::abs(solid_volume_cells(*w) / solid_volume_particles(*w) - 1) < 1e-13);
+
+    // Impossible: all the solid into the bottom layer of cells, more solid than 1 - eps_min of the
+    // whole grid can hold (1.5 x the grid volume): the clamp runs out of sweeps and says so.
+    const double v_grid = double(g.cells()) * g.volume();
+    while (solid_volume_particles(*w) < 1.5 * v_grid)
+        add_particle(*w, {2e-3, 2e-3, 1e-4}, 1e-3);
+    auto x2 = w->span<particle::Position>();
+    for (std::size_t i = 0; i < x2.size(); ++i)
+        x2(i, 2) = 1e-4;
+    try {
+        run_gas(s, 1, 1e-5, k, {});
+        FAIL("over-packed grid accepted");
+    } catch (const PhysicsError& e) {
+        MESSAGE(std::string(e.what()));
+        CHECK(e.step() == 2);
+        CHECK(e.system() == "porosity_map");
+        CHECK(e.field() == "eps_g");
+    }
+}
+
+// Why: a particle exactly on a cell face, edge or corner, or exactly on the domain boundary
+// (x = lo or x = hi, where the stencil index is clamped) is where floor() and the clamp meet;
+// the weights must still sum to one (solid conserved to round-off), the porosity must not jump
+// when the particle moves by 1e-9 h across the face (the weight is linear in x: the change is
+// (V_a/V) 1e-9 at most), and the drag on it must be finite.
+TEST_CASE("particles exactly on cell faces, edges, corners and the domain boundary") {
+    const Grid g = make_grid({3, 3, 3}, {1e-3, 1e-3, 1e-3});
+    const double L = 3e-3, d = 4e-4;
+    std::vector<std::array<double, 3>> at;
+    for (double a : {0.0, 1e-3, 1.5e-3, 2e-3, L}) // domain faces, cell faces, a cell centre
+        for (double b : {0.0, 1e-3, L})
+            for (double c : {0.0, 2e-3, L})
+                at.push_back({a, b, c});
+    auto w = gas_world(g);
+    for (const auto& x : at)
+        add_particle(*w, x, d);
+    auto& bc = w->get<gas::GasBoundary>();
+    auto in = patch(g, BoundaryFace::z_lo, BoundaryType::velocity_inlet);
+    in.schedule = {{0.0, 0.5, {1.0}}};
+    bc.patches = {in, patch(g, BoundaryFace::z_hi, BoundaryType::pressure_outlet)};
+    Schedule s(*w);
+    s.add<coupling::PorosityMap>();
+    s.add<gas::GasStep>();
+    s.add<coupling::GasToCells>();
+    s.add<coupling::DragForces>(drag::GidaspowCombined{});
+    s.build();
+    std::int64_t k = 0;
+    run_gas(s, 20, 1e-5, k, {});
+    const auto b = stability::bounds(*w);
+    MESSAGE(at.size() << " particles on faces/corners: " << b.str());
+    CHECK(stability::is_bounded(b));
+    CHECK(std::abs(solid_volume_cells(*w) / solid_volume_particles(*w) - 1) < 1e-13);
+    auto fd = w->span<particle::DragForce>();
+    std::size_t finite = 0;
+    for (std::size_t i = 0; i < fd.size(); ++i)
+        finite += std::isfinite(fd(i, 0)) && std::isfinite(fd(i, 1)) && std::isfinite(fd(i, 2));
+    CHECK(finite == at.size());
+
+    // Continuity across a face: one particle on the interior face x = 1e-3, then 1e-9 h either
+    // side of it (the coupling maps positions as given: no particle step in between).
+    std::vector<double> ref;
+    auto eps_for = [&](double x0) {
+        auto w1 = gas_world(g);
+        add_particle(*w1, {x0, 1.5e-3, 1.5e-3}, d);
+        Schedule s1(*w1);
+        s1.add<coupling::PorosityMap>();
+        s1.build();
+        std::int64_t k1 = 0;
+        run_gas(s1, 1, 1e-5, k1, {});
+        auto e = w1->span<gas::VolumeFraction>();
+        return std::vector<double>(&e[0], &e[0] + g.cells());
+    };
+    const auto on = eps_for(1e-3), left = eps_for(1e-3 * (1 - 1e-9)), right = eps_for(1e-3 * (1 + 1e-9));
+    double jump = 0;
+    for (std::size_t c = 0; c < g.cells(); ++c)
+        jump = std::max({jump, std::abs(on[c] - left[c]), std::abs(on[c] - right[c])});
+    const double bound = sphere_volume(d) / g.volume() * 1e-9 * 1.01 + 1e-16;
+    MESSAGE("largest eps change for a 1e-9 h move across a face: " << jump << " (bound " << bound << ")");
+    CHECK(jump <= bound);
+}
+
+// Why: the study's 6 m/s CO2 jet enters a packed bed (eps ~ 0.26-0.4) from a nozzle of a few
+// bottom cells. Here the bed is frozen FCC (the densest state, the stiffest drag), the nozzle is
+// switched on at t = 0 into gas at rest (a jump from 0 to 6 m/s in one step), with U_mf = 0.22
+// m/s through the rest of the bottom, and off again after 2 ms. The published gas state is
+// exactly conservative (CellMass = CellMassOld - dt/V sum F), so initial + in - out = now to
+// round-off (1e-13 of the mass: 300 steps of ~1e2 additions). Nothing may turn NaN, eps stays in
+// (0, 1]. The impulsive start drives a short compressible transient: ~120 m/s for ~0.1 ms at the
+// top of the loosely packed wall column (x = 7.8-8 mm, where the FCC block ends), 5x the
+// interstitial jet speed of 23 m/s. It is the model's answer, not an instability: its peak
+// changes by < 10 % when dt is halved (measured 117.4 -> 121.7 m/s), where a numerical
+// instability would grow; that is what is asserted.
+TEST_CASE("6 m/s jet switched on at once into a frozen densest-packed bed") {
+    struct Result {
+        bool bounded = true;
+        double balance = 0, u_peak = 0;
+        stability::Bounds last;
+    };
+    auto run = [](double dt, int steps) {
+        const Grid g = make_grid({8, 2, 16}, {1e-3, 1e-3, 1e-3});
+        auto w = gas_world(g);
+        fcc_block(*w, 5e-4, 8e-3, 2e-3, 0.0, 8e-3);
+        auto& bc = w->get<gas::GasBoundary>();
+        auto bottom = patch(g, BoundaryFace::z_lo, BoundaryType::velocity_inlet);
+        bottom.schedule = {{0.0, 0.22, {1.0}}};
+        auto nozzle = bottom;
+        nozzle.a = {3, 5};
+        nozzle.schedule = {{0.0, 6.0, {1.0}}, {2e-3, 0.22, {1.0}}}; // on at once, off after 2 ms
+        bc.patches = {bottom, nozzle, patch(g, BoundaryFace::z_hi, BoundaryType::pressure_outlet)};
+        Schedule s(*w);
+        s.add<coupling::PorosityMap>();
+        s.add<gas::GasStep>();
+        s.add<coupling::GasToCells>();
+        s.add<coupling::DragForces>(drag::GidaspowCombined{});
+        s.build();
+        std::int64_t k = 0;
+        Result r;
+        run_gas(s, 1, dt, k, {});
+        const double m0 = gas_mass(*w) - z_inflow(*w, dt); // the mass before the first step
+        double in = z_inflow(*w, dt);
+        run_gas(s, steps - 1, dt, k, [&] {
+            in += z_inflow(*w, dt);
+            r.balance = std::max(r.balance, std::abs(gas_mass(*w) - (m0 + in)) / m0);
+            const auto b = stability::bounds(*w);
+            r.bounded = r.bounded && stability::is_bounded(b);
+            r.u_peak = std::max(r.u_peak, b.u_max);
+        });
+        r.last = stability::bounds(*w);
+        return r;
+    };
+    const Result full = run(1e-5, 300);
+    MESSAGE("jet into FCC bed after 3 ms (on 2 ms, off 1 ms): " << full.last.str()
+            << "; gas mass balance " << full.balance << ", peak |u| " << full.u_peak << " m/s");
+    CHECK(full.bounded);
+    CHECK(full.balance < 1e-13);
+    const Result half = run(5e-6, 40); // the transient's first 0.2 ms at dt / 2
+    MESSAGE("peak |u| of the start-up transient: " << full.u_peak << " m/s (dt = 1e-5 s), "
+            << half.u_peak << " m/s (dt = 5e-6 s)");
+    CHECK(half.bounded);
+    CHECK(std::abs(full.u_peak / half.u_peak - 1) < 0.1);
+}
+
+namespace {
+// A 6 m/s jet from a 2-cell nozzle (0.5 m/s through the rest of the bottom) into an empty box of
+// 8 x 2 x 16 cells of 1 mm, at a given Courant number 6 dt / h. Calls `each` after every step.
+void empty_box_jet(double courant, int steps, const std::function<void(World&, double)>& each) {
+    const Grid g = make_grid({8, 2, 16}, {1e-3, 1e-3, 1e-3});
+    auto w = gas_world(g);
+    auto& bc = w->get<gas::GasBoundary>();
+    auto bottom = patch(g, BoundaryFace::z_lo, BoundaryType::velocity_inlet);
+    bottom.schedule = {{0.0, 0.5, {1.0}}};
+    auto nozzle = bottom;
+    nozzle.a = {3, 5};
+    nozzle.schedule = {{0.0, 6.0, {1.0}}};
+    bc.patches = {bottom, nozzle, patch(g, BoundaryFace::z_hi, BoundaryType::pressure_outlet)};
+    Schedule s(*w);
+    s.add<gas::GasStep>();
+    s.build();
+    const double dt = courant * g.h[2] / 6.0;
+    std::int64_t k = 0;
+    run_gas(s, steps, dt, k, [&] { each(*w, dt); });
+}
+} // namespace
+
+// Why: the gas convection is explicit (van Leer TVD, Euler in time), so the gas step has a
+// Courant limit 6 dt / h of order one; the pressure and the drag are implicit. At a Courant
+// number of 0.9 (dt = 1.5e-4 s for the 6 m/s jet in 1 mm cells) an empty box with the jet must
+// stay bounded (|u| within the start-up overshoot of the inlet speed: measured 6.3 m/s) and
+// exactly conservative (1e-13 of the mass over 400 steps).
+TEST_CASE("gas step at 0.9 of its Courant limit: jet into an empty box stays bounded") {
+    double m0 = -1, in = 0, balance = 0, u_peak = 0;
+    bool ok = true;
+    empty_box_jet(0.9, 400, [&](World& w, double dt) {
+        in += z_inflow(w, dt);
+        if (m0 < 0)
+            m0 = gas_mass(w) - in;
+        balance = std::max(balance, std::abs(gas_mass(w) - (m0 + in)) / m0);
+        const auto b = stability::bounds(w);
+        ok = ok && stability::is_bounded(b);
+        u_peak = std::max(u_peak, b.u_max);
+    });
+    MESSAGE("Courant 0.9, 400 steps: peak |u| " << u_peak << " m/s, mass balance " << balance);
+    CHECK(ok);
+    CHECK(balance < 1e-13);
+    CHECK(u_peak < 2 * 6.0);
+}
+
+// Why: past the Courant limit the explicit convection is unstable; the run must then stop with a
+// PhysicsError naming the step, gas_step and the field before it publishes an unphysical state
+// (negative pressure, |u| orders of magnitude above the inlet speed), so that no checkpoint of a
+// blown-up state is written. Checked at Courant 1.1 and 3: every published state must have
+// P > 0, eps rho > 0, all fields finite and |u| < 100 m/s (17x the inlet speed; the stable run
+// peaks at 6.3 m/s), or the step must throw.
+// Known failure (reported for the gas owner, issue #8 item 5): the gas step has no Courant or
+// positivity check. Measured at commit 0f60f01 + the working tree of 11:25 UTC (the numbers move
+// a little with the gas code): at Courant 1.1 the state is bounded for ~140 steps, then |u|
+// grows 2-40x per step (433 m/s published after step 141), P turns negative a few steps later
+// (an earlier build: P = -2.0e8 Pa, then down to -2.7e135 Pa), and only at step 149 does the
+// pressure solve return NaN: "step 149, system 'gas_step', field 'pressure': pressure solve gave
+// a non-finite correction after 0 iterations, relative residual -nan (tolerance 0.000000, cells
+// 256)". At Courant 3: 192 m/s after step 5, stop at step 13. The stop names neither the cause
+// (the Courant number) nor the first bad field (the velocity), and the states published in
+// between (and any checkpoint written from them) are unphysical.
+TEST_CASE("gas step past its Courant limit stops before publishing an unphysical state" *
+          doctest::may_fail()) {
+    for (double courant : {1.1, 3.0}) {
+        std::int64_t step = 0, first_bad = -1;
+        std::string stop;
+        stability::Bounds bad;
+        try {
+            empty_box_jet(courant, 200, [&](World& w, double) {
+                ++step;
+                const auto b = stability::bounds(w);
+                if (first_bad < 0 && !(stability::is_bounded(b) && b.u_max < 100.0)) {
+                    first_bad = step;
+                    bad = b;
+                }
+            });
+        } catch (const PhysicsError& e) {
+            stop = e.what();
+            CHECK(e.system() == "gas_step");
+        }
+        MESSAGE("Courant " << courant << ": first unphysical published state at step "
+                           << first_bad << " (" << bad.str() << "); stop: " << stop);
+        CAPTURE(courant);
+        CHECK(first_bad == -1);
+    }
+}
+
+namespace {
+// Two particles (or one and a wall) with the settle-bed step order, run serially.
+struct Pair {
+    World w;
+    std::unique_ptr<Schedule> sch;
+    double dt;
+
+    Pair(const dem::ContactMaterial& m, double dt_) : dt(dt_) {
+        using namespace particle;
+        w.add_fields<Id, Position, Velocity, AngularVelocity, Diameter, Mass, InvMass, InvInertia>();
+        w.emplace<Domain>().hi = {4e-3, 4e-3, 4e-3};
+        w.emplace<Gravity>().g = {0, 0, 0};
+        dem::DemSetup s;
+        s.materials = dem::MaterialTable::single(m);
+        s.walls.present = {true, true, true, true, true, true};
+        s.skin = 1e-4;
+        s.overlap_limit = 0.05;
+        dem::install(w, s);
+        sch = std::make_unique<Schedule>(w);
+        using F = ForceSum<ContactForce, WallForce>;
+        using T = TorqueSum<ContactTorque, WallTorque>;
+        using Law = contact::LinearSpringDashpot;
+        const auto& mt = w.get<dem::MaterialTable>();
+        sch->add<VerletKickDrift<F, T>>();
+        sch->add<dem::NeighborSearch>();
+        sch->add<dem::ParticleContacts<Law>>(mt);
+        sch->add<dem::WallContacts<Law>>(mt);
+        sch->add<VerletKick<F, T>>();
+        sch->add<dem::OverlapGuard>();
+    }
+
+    void add(std::array<double, 3> x, std::array<double, 3> v, double d, double rho) {
+        using namespace particle;
+        const std::size_t i = w.particles().size();
+        w.particles().resize(i + 1);
+        w.span<Id>()[i] = i;
+        w.span<Position>().set(i, x);
+        w.span<Velocity>().set(i, v);
+        w.span<Diameter>()[i] = d;
+        const double m = rho * sphere_volume(d);
+        w.span<Mass>()[i] = m;
+        w.span<InvMass>()[i] = 1 / m;
+        w.span<InvInertia>()[i] = 10 / (m * d * d);
+    }
+
+    void run(int steps) {
+        sch->build();
+        for (int n = 0; n < steps; ++n) {
+            StepContext c;
+            c.step = n;
+            c.time = n * dt;
+            c.dt = dt;
+            sch->run_step_serial(c);
+        }
+    }
+};
+} // namespace
+
+// Why: the safety check allows any dt <= t_c/10; at the limit a contact lasts only ~10 steps, and
+// the explicit Verlet scheme must still be stable and dissipative: the rebound speed of a
+// head-on collision is e_n v within the scheme's error, which shrinks as dt is refined
+// (measured: 2.4e-3, 2.1e-3, 1.2e-3 at dt = 0.099, 0.050, 0.025 t_c: the discrete start and end
+// of the contact, not the O(dt^2) integration error, dominate), and never above the impact speed. Geldart-B
+// stiffness k_n = 3500 N/m on the lightest particle (d_min = 400 um): t_c = 1.09e-5 s, so the
+// study's 1e-6 s particle step is already at 0.92 of the limit.
+TEST_CASE("stiff contact at 0.99 of the time-step limit: bounded and dissipative") {
+    const dem::ContactMaterial mat{3500, 1000, 0.97, 0.33, 0.1};
+    const double d = 4e-4, rho = 2525, v0 = 0.5;
+    const double m = rho * sphere_volume(d);
+    const double t_c = dem::collision_time(mat, 0.5 * m);
+    auto rebound = [&](double dt) {
+        Pair p(mat, dt);
+        const double gap = 0.5 * v0 * dt; // contact starts within the first step
+        p.add({2e-3 - 0.5 * d - gap, 2e-3, 2e-3}, {v0 / 2, 0, 0}, d, rho);
+        p.add({2e-3 + 0.5 * d + gap, 2e-3, 2e-3}, {-v0 / 2, 0, 0}, d, rho);
+        p.run(int(std::ceil(3 * t_c / dt)));
+        auto v = p.w.span<particle::Velocity>();
+        return (v(1, 0) - v(0, 0)) / v0; // separation speed / approach speed
+    };
+    const double dt1 = 0.99 * t_c / 10;
+    CHECK_NOTHROW((void)dem::check_particle_step(dem::MaterialTable::single(mat), m, dt1, "run.dt"));
+    const double e1 = rebound(dt1), e2 = rebound(dt1 / 2), e4 = rebound(dt1 / 4);
+    const double err1 = std::abs(e1 - mat.e_n), err2 = std::abs(e2 - mat.e_n), err4 = std::abs(e4 - mat.e_n);
+    MESSAGE("t_c = " << t_c << " s; e_n measured " << e1 << " (dt = 0.099 t_c), " << e2 << ", " << e4
+                     << "; errors " << err1 << ", " << err2 << ", " << err4);
+    CHECK(e1 > 0);
+    CHECK(e1 <= 1.0); // no energy created at the limit
+    CHECK(err1 < 0.01); // 1 % of e_n: 4x the measured error at the limit
+    CHECK(err2 < err1);
+    CHECK(err4 < err2);
+}
+
+// Why: a particle whose position has become NaN (a blow-up upstream, between two particle_guard
+// checks, which run every 100 steps) reaches the porosity mapping at the next gas step. The
+// mapping must not turn that into an out-of-bounds access: it should report it (or leave it to
+// the guard) with a PhysicsError, never crash or write outside its arrays.
+// Known failure (skipped: it crashes the process; reported for the coupling owner): SIGSEGV in
+// coupling::map_particles_to_cells. Stencil::at clamps (x - lo)/h - 1/2 with std::clamp, which
+// passes NaN through, then static_cast<int>(NaN) (undefined; INT_MIN on x86-64) gives a base
+// cell of INT_MIN and a bin index ~2^31, and `++start[bin[a] + 1]` writes far outside `start`.
+// Run it with --no-skip -tc="*porosity mapping*".
+TEST_CASE("a NaN particle position reaching the porosity mapping" * doctest::skip(true)) {
+    const Grid g = make_grid({4, 4, 4}, {1e-3, 1e-3, 1e-3});
+    auto w = gas_world(g);
+    add_particle(*w, {2e-3, 2e-3, 2e-3}, 5e-4);
+    add_particle(*w, {std::nan(""), 2e-3, 2e-3}, 5e-4);
+    Schedule s(*w);
+    s.add<coupling::PorosityMap>();
+    s.build();
+    std::int64_t k = 0;
+    try {
+        run_gas(s, 1, 1e-5, k, {});
+    } catch (const PhysicsError& e) {
+        MESSAGE(std::string(e.what()));
+    }
+    const auto b = stability::bounds(*w);
+    MESSAGE(b.str());
+}
+
+// Why: the same for the DEM neighbour search: a NaN position must not index outside the bins.
+// Known failure (skipped: it crashes; reported for the DEM owner): SIGSEGV in
+// dem::build_neighbor_list. BinGrid::bin3 computes c = floor(NaN) = NaN; both range tests
+// (c < 0, c >= n) are false for NaN, so static_cast<int>(NaN) (INT_MIN) becomes the bin and
+// `++start[bin_of[i] + 1]` writes outside `start`. Also max_displacement2() compares NaN
+// distances, which never trigger a rebuild. Run it with --no-skip -tc="*neighbour search*".
+TEST_CASE("a NaN particle position reaching the neighbour search" * doctest::skip(true)) {
+    const dem::ContactMaterial mat{3500, 1000, 0.97, 0.33, 0.1};
+    Pair p(mat, 1e-6);
+    p.add({1e-3, 1e-3, 1e-3}, {0, 0, 0}, 4e-4, 2525);
+    p.add({std::nan(""), 2e-3, 2e-3}, {0, 0, 0}, 4e-4, 2525);
+    try {
+        p.run(2);
+    } catch (const PhysicsError& e) {
+        MESSAGE(std::string(e.what()));
+    }
+}
