@@ -75,101 +75,41 @@ struct Walls {
     std::array<bool, 6> present{true, true, true, true, true, false};
 };
 
-// Per-contact tangential spring history of particle-particle contacts, one row of `slots` entries
-// per particle. Row i holds the contacts of i in the order they were found; each entry is the
-// partner's current index and the spring delta_t [m] of the pair as seen from i (the partner holds
-// the negated copy, updated by the same arithmetic, so F_ab = -F_ba bit for bit).
-struct ContactHistory {
-    static constexpr std::string_view name = "dem_contact_history";
-    static constexpr std::uint32_t slots = 16;
-    static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
-
-    std::vector<std::uint8_t> count;    // contacts in row i
-    std::vector<std::uint32_t> partner; // [i * slots + s]
-    std::vector<double> spring;         // [(i * slots + s) * 3 + c]
-
-    [[nodiscard]] std::size_t size() const noexcept { return count.size(); }
-
-    void resize(std::size_t n) {
-        count.resize(n, 0);
-        partner.resize(n * slots, none);
-        spring.resize(n * slots * 3, 0.0);
-    }
-
-    // Applies a particle permutation or removal: new_to_old[i] is the old index of new i. Partners
-    // that no longer exist lose their contact.
-    void permute(std::span<const std::uint32_t> new_to_old) {
-        const std::size_t n_old = count.size();
-        std::vector<std::uint32_t> old_to_new(n_old, none);
-        for (std::size_t i = 0; i < new_to_old.size(); ++i)
-            old_to_new[new_to_old[i]] = static_cast<std::uint32_t>(i);
-        ContactHistory out;
-        out.resize(new_to_old.size());
-        for (std::size_t i = 0; i < new_to_old.size(); ++i) {
-            const std::size_t o = new_to_old[i];
-            std::uint8_t c = 0;
-            for (std::uint32_t s = 0; s < count[o]; ++s) {
-                const std::uint32_t p = partner[o * slots + s];
-                const std::uint32_t q = p < n_old ? old_to_new[p] : none;
-                if (q == none)
-                    continue;
-                out.partner[i * slots + c] = q;
-                for (int k = 0; k < 3; ++k)
-                    out.spring[(i * slots + c) * 3 + k] = spring[(o * slots + s) * 3 + k];
-                ++c;
-            }
-            out.count[i] = c;
-        }
-        *this = std::move(out);
-    }
-
-    void save(std::ostream& os) const {
-        const std::uint64_t n = count.size(), k = slots;
-        os.write(reinterpret_cast<const char*>(&n), sizeof n);
-        os.write(reinterpret_cast<const char*>(&k), sizeof k);
-        os.write(reinterpret_cast<const char*>(count.data()), static_cast<std::streamsize>(n));
-        os.write(reinterpret_cast<const char*>(partner.data()),
-                 static_cast<std::streamsize>(partner.size() * sizeof(std::uint32_t)));
-        os.write(reinterpret_cast<const char*>(spring.data()),
-                 static_cast<std::streamsize>(spring.size() * sizeof(double)));
-    }
-
-    void load(std::istream& is) {
-        std::uint64_t n = 0, k = 0;
-        is.read(reinterpret_cast<char*>(&n), sizeof n);
-        is.read(reinterpret_cast<char*>(&k), sizeof k);
-        if (!is || k != slots) {
-            is.setstate(std::ios::failbit);
-            return;
-        }
-        count.assign(n, 0);
-        partner.assign(n * slots, none);
-        spring.assign(n * slots * 3, 0.0);
-        is.read(reinterpret_cast<char*>(count.data()), static_cast<std::streamsize>(n));
-        is.read(reinterpret_cast<char*>(partner.data()),
-                static_cast<std::streamsize>(partner.size() * sizeof(std::uint32_t)));
-        is.read(reinterpret_cast<char*>(spring.data()),
-                static_cast<std::streamsize>(spring.size() * sizeof(double)));
-    }
-};
-
-// Full (both directions) Verlet list in CSR form: the neighbours of i are
-// index[offset[i] .. offset[i+1]), all j with |x_i - x_j| < r_i + r_j + skin at the last build.
-// Rebuilt when the largest displacement since the build exceeds skin/2, which keeps every pair
-// that can touch in the list (each partner moved less than skin/2). Positions at the last build
-// are the particle column ReferencePosition; a list is always built from it, so a restart or a
-// re-sort rebuilds exactly the list the uninterrupted run holds.
+// Half Verlet list in CSR form: each pair is listed once, in the row of its smaller index. The
+// partners of i are index[offset[i] .. offset[i+1]), all j > i with |x_i - x_j| < r_i + r_j + skin
+// at the last build. Rebuilt when the largest displacement since the build exceeds skin/2, which
+// keeps every pair that can touch in the list (each partner moved less than skin/2). Positions at
+// the last build are the particle column ReferencePosition; a list is always built from it, so a
+// restart or a re-sort rebuilds exactly the list the uninterrupted run holds.
+//
+// rev_offset / rev_pos is the transpose: the entries whose partner is j get the slots
+// rev_offset[j] .. rev_offset[j+1] (in increasing e), and rev_pos[e] is the slot of entry e, so a
+// particle can gather the reactions of the pairs it does not own from consecutive slots, in a
+// fixed order.
+// near_wall lists (in increasing order) the particles whose centre was within r + skin of a
+// present wall at the build, or that touched a wall: only they can touch a wall before the next
+// build (each moves less than skin/2).
 struct NeighborList {
     static constexpr std::string_view name = "dem_neighbor_list";
     double skin = 0;                    // [m]
     std::vector<std::uint32_t> offset;  // n + 1
-    std::vector<std::uint32_t> index;
+    std::vector<std::uint32_t> index;   // partner of entry e (> its owner)
+    std::vector<std::uint32_t> rev_offset; // n + 1
+    std::vector<std::uint32_t> rev_pos;    // slot of entry e in the partner-grouped order
+    std::vector<std::uint32_t> near_wall;  // particles that may touch a wall
+    std::uint64_t generation = 0;  // builds so far in this process (aligns the contact history)
     bool valid = false;          // list matches ReferencePosition and the particle order
     bool reference_valid = false; // ReferencePosition holds the positions of a build
     std::int64_t rebuilds = 0;   // builds triggered by displacement (statistics)
     std::int64_t resorts = 0;    // builds after a reorder or restart (same reference)
 
     [[nodiscard]] std::size_t pairs() const noexcept { return index.size(); }
+
+    [[nodiscard]] std::size_t bytes() const noexcept {
+        return (offset.capacity() + index.capacity() + rev_offset.capacity() +
+                rev_pos.capacity() + near_wall.capacity()) *
+               sizeof(std::uint32_t);
+    }
 
     void save(std::ostream& os) const {
         const std::uint8_t r = reference_valid ? 1 : 0;
@@ -188,13 +128,175 @@ struct NeighborList {
     }
 };
 
+// Per-contact tangential spring history of particle-particle contacts, one entry per pair, held
+// by the pair's owner (its smaller index): partner j > i and the spring delta_t [m] as seen from
+// the owner. While `aligned_to` equals the list's generation the entries are exactly the list's
+// (offset, partner as NeighborList offset, index), so the contact kernel reads and writes entry e
+// in place with no lookup; `touching` marks the pairs in contact (the others hold a zero spring).
+// After a rebuild, a permutation or a load the rows hold only the touching pairs, in any order,
+// and align() maps them onto the new list by partner (a pair not found has separated: it is
+// dropped, which is how its spring resets).
+struct ContactHistory {
+    static constexpr std::string_view name = "dem_contact_history";
+    static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+    static constexpr std::uint64_t unaligned = std::numeric_limits<std::uint64_t>::max();
+
+    std::vector<std::uint32_t> offset{0}; // n + 1
+    std::vector<std::uint32_t> partner;   // per entry
+    std::vector<double> spring;           // [3 e + c]
+    std::vector<std::uint8_t> touching;   // per entry: 1 while in contact
+    std::uint64_t aligned_to = unaligned; // NeighborList::generation of the layout
+
+    [[nodiscard]] std::size_t size() const noexcept { return offset.size() - 1; }
+
+    [[nodiscard]] std::size_t bytes() const noexcept {
+        return offset.capacity() * 4 + partner.capacity() * 4 + spring.capacity() * 8 +
+               touching.capacity();
+    }
+
+    // An empty history for n particles.
+    void resize(std::size_t n) {
+        offset.assign(n + 1, 0);
+        partner.clear();
+        spring.clear();
+        touching.clear();
+        aligned_to = unaligned;
+    }
+
+    [[nodiscard]] std::size_t contacts() const noexcept {
+        std::size_t c = 0;
+        for (auto t : touching)
+            c += t;
+        return c;
+    }
+
+    // Maps the touching pairs onto the layout of the list (offset, index) of `generation`.
+    void align(const std::vector<std::uint32_t>& l_offset, const std::vector<std::uint32_t>& l_index,
+               std::uint64_t generation) {
+        const std::size_t n = l_offset.size() - 1;
+        std::vector<double> s(3 * l_index.size(), 0.0);
+        std::vector<std::uint8_t> t(l_index.size(), 0);
+        if (size() == n)
+            for (std::size_t i = 0; i < n; ++i)
+                for (std::uint32_t q = offset[i]; q != offset[i + 1]; ++q) {
+                    if (!touching[q])
+                        continue;
+                    for (std::uint32_t e = l_offset[i]; e != l_offset[i + 1]; ++e)
+                        if (l_index[e] == partner[q]) {
+                            t[e] = 1;
+                            for (int k = 0; k < 3; ++k)
+                                s[3 * e + k] = spring[3 * q + k];
+                            break;
+                        }
+                }
+        offset = l_offset;
+        partner = l_index;
+        spring = std::move(s);
+        touching = std::move(t);
+        aligned_to = generation;
+    }
+
+    // Applies a particle permutation or removal: new_to_old[i] is the old index of new i. Partners
+    // that no longer exist lose their contact; a pair whose order flips changes owner and its
+    // spring changes sign (it is seen from the other side).
+    void permute(std::span<const std::uint32_t> new_to_old) {
+        const std::size_t n_old = size();
+        std::vector<std::uint32_t> old_to_new(n_old, none);
+        for (std::size_t i = 0; i < new_to_old.size(); ++i)
+            old_to_new[new_to_old[i]] = static_cast<std::uint32_t>(i);
+        const std::size_t n = new_to_old.size();
+        auto each = [&](auto&& f) { // visits (new owner, new partner, sign) of each touching pair
+            for (std::size_t i = 0; i < n; ++i) {
+                const std::size_t o = new_to_old[i];
+                for (std::uint32_t q = offset[o]; q != offset[o + 1]; ++q) {
+                    const std::uint32_t p = partner[q] < n_old ? old_to_new[partner[q]] : none;
+                    if (!touching[q] || p == none)
+                        continue;
+                    const auto a = static_cast<std::uint32_t>(i);
+                    if (a < p)
+                        f(a, p, 1.0, q);
+                    else
+                        f(p, a, -1.0, q);
+                }
+            }
+        };
+        ContactHistory out;
+        out.offset.assign(n + 1, 0);
+        each([&](std::uint32_t a, std::uint32_t, double, std::uint32_t) { ++out.offset[a + 1]; });
+        for (std::size_t i = 0; i < n; ++i)
+            out.offset[i + 1] += out.offset[i];
+        const std::size_t m = out.offset[n];
+        out.partner.resize(m);
+        out.spring.resize(3 * m);
+        out.touching.assign(m, 1);
+        std::vector<std::uint32_t> fill(out.offset.begin(), out.offset.end() - 1);
+        each([&](std::uint32_t a, std::uint32_t b, double sign, std::uint32_t q) {
+            const std::uint32_t e = fill[a]++;
+            out.partner[e] = b;
+            for (int k = 0; k < 3; ++k)
+                out.spring[3 * e + k] = sign * spring[3 * q + k];
+        });
+        *this = std::move(out);
+    }
+
+    // Only the touching pairs are written: n, then per particle its count, partners and springs.
+    void save(std::ostream& os) const {
+        const std::uint64_t n = size();
+        os.write(reinterpret_cast<const char*>(&n), sizeof n);
+        std::vector<std::uint32_t> cnt(n, 0), p;
+        std::vector<double> s;
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::uint32_t q = offset[i]; q != offset[i + 1]; ++q)
+                if (touching[q]) {
+                    ++cnt[i];
+                    p.push_back(partner[q]);
+                    s.insert(s.end(), &spring[3 * q], &spring[3 * q] + 3);
+                }
+        const std::uint64_t m = p.size();
+        os.write(reinterpret_cast<const char*>(&m), sizeof m);
+        os.write(reinterpret_cast<const char*>(cnt.data()),
+                 static_cast<std::streamsize>(n * sizeof(std::uint32_t)));
+        os.write(reinterpret_cast<const char*>(p.data()),
+                 static_cast<std::streamsize>(m * sizeof(std::uint32_t)));
+        os.write(reinterpret_cast<const char*>(s.data()),
+                 static_cast<std::streamsize>(3 * m * sizeof(double)));
+    }
+
+    void load(std::istream& is) {
+        std::uint64_t n = 0, m = 0;
+        is.read(reinterpret_cast<char*>(&n), sizeof n);
+        is.read(reinterpret_cast<char*>(&m), sizeof m);
+        if (!is || n > (1ull << 32) || m > (1ull << 36)) {
+            is.setstate(std::ios::failbit);
+            return;
+        }
+        std::vector<std::uint32_t> cnt(n);
+        is.read(reinterpret_cast<char*>(cnt.data()),
+                static_cast<std::streamsize>(n * sizeof(std::uint32_t)));
+        offset.assign(n + 1, 0);
+        for (std::size_t i = 0; i < n; ++i)
+            offset[i + 1] = offset[i] + cnt[i];
+        if (offset[n] != m) {
+            is.setstate(std::ios::failbit);
+            return;
+        }
+        partner.resize(m);
+        spring.resize(3 * m);
+        touching.assign(m, 1);
+        is.read(reinterpret_cast<char*>(partner.data()),
+                static_cast<std::streamsize>(m * sizeof(std::uint32_t)));
+        is.read(reinterpret_cast<char*>(spring.data()),
+                static_cast<std::streamsize>(3 * m * sizeof(double)));
+        aligned_to = unaligned;
+    }
+};
+
 // Statistics of the last evaluation of one contact family (written by its kernel, read by the
 // overlap guard and the probes). Maxima and integer counts: independent of the summation order.
 struct ContactStats {
     double max_overlap_ratio = 0;  // max delta_n / d_p over contacts this step [-]
-    std::int64_t contacts = 0;     // contacts (overlap > 0) this step
+    std::int64_t contacts = 0;     // contacts (overlap > 0) this step, each pair once
     std::int64_t sliding = 0;      // of which sliding
-    std::int64_t overflow = 0;     // contacts without a history slot (row full)
 };
 
 struct ParticleContactStats : ContactStats {

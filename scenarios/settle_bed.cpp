@@ -23,6 +23,7 @@
 #include "engine/parallel.hpp"
 #include "scenarios/bed_builder.hpp"
 #include "systems/dem/contact_laws.hpp"
+#include "systems/dem/lammps_data.hpp"
 #include "systems/dem/neighbor_search.hpp"
 #include "systems/dem/overlap_guard.hpp"
 #include "systems/dem/particle_contacts.hpp"
@@ -109,6 +110,11 @@ std::vector<ParamSpec> settle_bed_params() {
         text_param("init.checkpoint", "",
                    "start from this settle-bed checkpoint (e.g. a settled bed, for bench) instead "
                    "of a new bed"),
+        text_param("init.lammps_data", "",
+                   "start from this LAMMPS data file of spheres (atom_style sphere: box, "
+                   "diameter, density, position, velocities if present) instead of a new bed; "
+                   "the box and the particles come from the file, the contact model from the "
+                   "class (e.g. the peers' settled bed, bench/peers)"),
         int_param("report.stats_every", 0, 0, 100'000'000,
                   "log neighbour rebuilds, list pairs, contacts and bytes per particle every this "
                   "many steps (0: never; for bench)"),
@@ -145,10 +151,37 @@ std::size_t bytes_per_particle(World& w) {
     const std::size_t n = std::max<std::size_t>(1, w.particles().size());
     const auto& nl = w.get<dem::NeighborList>();
     const auto& h = w.get<dem::ContactHistory>();
-    b += (nl.offset.capacity() + nl.index.capacity()) * sizeof(std::uint32_t) / n;
-    b += (h.count.capacity() + h.partner.capacity() * sizeof(std::uint32_t) +
-          h.spring.capacity() * sizeof(double)) / n;
+    b += (nl.bytes() + h.bytes()) / n;
     return b;
+}
+
+// The particles of a LAMMPS data file (sorted by id), as the bed: Id is the file's id - 1.
+void import_lammps_bed(World& w, const dem::LammpsData& data) {
+    using namespace particle;
+    const std::size_t n = data.atoms.size();
+    w.particles().resize(n);
+    auto id = w.span<Id>();
+    auto x = w.span<Position>();
+    auto v = w.span<Velocity>();
+    auto om = w.span<AngularVelocity>();
+    auto dd = w.span<Diameter>();
+    auto m = w.span<Mass>();
+    auto im = w.span<InvMass>();
+    auto ii = w.span<InvInertia>();
+    auto mat = w.span<Material>();
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto& a = data.atoms[i];
+        id[i] = static_cast<std::uint64_t>(a.id - 1);
+        x.set(i, a.x);
+        v.set(i, a.v);
+        om.set(i, a.omega);
+        dd[i] = a.diameter;
+        const double mass = a.density * std::numbers::pi / 6 * a.diameter * a.diameter * a.diameter;
+        m[i] = mass;
+        im[i] = 1 / mass;
+        ii[i] = 10 / (mass * a.diameter * a.diameter); // solid sphere, I = m d^2 / 10
+        mat[i] = 0;
+    }
 }
 
 template <class Law>
@@ -178,6 +211,16 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
     const double depth = p.real("box.depth") > 0 ? p.real("box.depth") : p.real(k + "depth");
     const double height = p.real("box.height") > 0 ? p.real("box.height") : p.real(k + "height");
     dom.hi = {width, depth, height};
+    const std::string lammps_file = p.text("init.lammps_data");
+    dem::LammpsData imported;
+    if (!lammps_file.empty()) {
+        if (!p.text("init.checkpoint").empty())
+            throw ConfigError("init.lammps_data", lammps_file,
+                              "empty when init.checkpoint is set (one initial bed)");
+        imported = dem::read_lammps_data(lammps_file, "init.lammps_data");
+        dom.lo = imported.lo;
+        dom.hi = imported.hi;
+    }
     w.emplace<Gravity>().g = {0, 0, -p.real("gravity")};
 
     BedSpec bed;
@@ -211,10 +254,34 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
     dem::DemSetup ds;
     ds.materials = dem::MaterialTable::single(mat);
     ds.walls.present = {true, true, true, true, true, false}; // open top
-    ds.skin = p.real("dem.skin") * bed.d_max;
     ds.overlap_limit = p.real("dem.overlap_limit");
-    dem::install(w, ds);
-    build_layered_bed(w, dom, bed, n_param > 0 ? "particles.count" : k + "count");
+    if (lammps_file.empty()) {
+        ds.skin = p.real("dem.skin") * bed.d_max;
+        dem::install(w, ds);
+        build_layered_bed(w, dom, bed, n_param > 0 ? "particles.count" : k + "count");
+    } else {
+        // The file's own sizes replace the class's: the skin, the safety check and the rest
+        // criterion use them. The scene's walls stay those of the box (five, open top).
+        bed.d_min = 1e300;
+        bed.d_max = 0;
+        double d_sum = 0, rho_min = 1e300;
+        for (const auto& a : imported.atoms) {
+            bed.d_min = std::min(bed.d_min, a.diameter);
+            bed.d_max = std::max(bed.d_max, a.diameter);
+            d_sum += a.diameter;
+            rho_min = std::min(rho_min, a.density);
+        }
+        bed.d_mean = d_sum / double(imported.atoms.size());
+        bed.density = rho_min;
+        ds.skin = p.real("dem.skin") * bed.d_max;
+        dem::install(w, ds);
+        import_lammps_bed(w, imported);
+        imported = {}; // the file's copy is no longer needed
+        spdlog::info("settle-bed: {} particles from {} (d {:.4g}..{:.4g} m, box {:.4g} x {:.4g} x "
+                     "{:.4g} m)",
+                     w.particles().size(), lammps_file, bed.d_min, bed.d_max, dom.hi[0] - dom.lo[0],
+                     dom.hi[1] - dom.lo[1], dom.hi[2] - dom.lo[2]);
+    }
 
     // Safety: the lightest possible particle (d_min) sets the shortest contact.
     const double m_min = bed.density * std::numbers::pi / 6 * std::pow(bed.d_min, 3);
@@ -242,8 +309,9 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
                 return;
             const auto& nl = wd.get<dem::NeighborList>();
             spdlog::info("dem: step {} | neighbour rebuilds {} (+{} after sort/restart) | list "
-                         "pairs {} | contacts pp {} wall {} | {} bytes/particle",
-                         step, nl.rebuilds, nl.resorts, nl.pairs(),
+                         "pairs {} (half list) | near-wall {} | contacts pp {} wall {} | {} "
+                         "bytes/particle",
+                         step, nl.rebuilds, nl.resorts, nl.pairs(), nl.near_wall.size(),
                          wd.get<dem::ParticleContactStats>().contacts,
                          wd.get<dem::WallContactStats>().contacts, bytes_per_particle(wd));
         });
@@ -277,7 +345,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
                         return wd.get<dem::OverlapRecord>().max_overlap_ratio;
                     }});
     sim->add_probe({"contacts [-]", [](World& wd) {
-                        return double(wd.get<dem::ParticleContactStats>().contacts / 2 +
+                        return double(wd.get<dem::ParticleContactStats>().contacts +
                                       wd.get<dem::WallContactStats>().contacts);
                     }});
     sim->add_probe({"neighbor_rebuilds [-]",

@@ -18,7 +18,10 @@ usage: $0 [--bed b|a|both] [--ranks 1|2|1,2] [--steps N] [--warmup N] [--repeats
           [--particles N] [--ours 'COMMAND'] [--data FILE] [--cache DIR] [--codes lammps,liggghts]
           [--seed S] [--settle-only] [--settle-ranks R] [--settle-g G] [--settle-dt DT]
           [--settle-e E] [--vstop V] [--maxchunks N] [--max-busy F] [--wait-max S] [--min-cpu F] [--retries N]
-          [--gt-factor F]
+          [--gt-factor F] [--fluidbed BIN]
+  --fluidbed BIN    time ours too, with the standard command: BIN bench settle-bed on the same
+                    settled data file (init.lammps_data), class geldart-a/-b, the same warm-up and
+                    timed steps, threads = ranks (shorthand for --ours, below)
   --ours 'COMMAND'  run after each peer; must print 'particle_steps_per_s: X'.  It gets the
                     environment FB_BED FB_DATA FB_RANKS FB_STEPS FB_WARMUP FB_PARTICLES, and the
                     placeholders {bed} {data} {ranks} {steps} {warmup} {particles} are substituted.
@@ -42,6 +45,7 @@ while [ $# -gt 0 ]; do
     --repeats) REPEATS=$2; shift 2 ;;
     --particles) PARTICLES=$2; shift 2 ;;
     --ours) OURS=$2; shift 2 ;;
+    --fluidbed) OURS="$2 bench settle-bed --set init.lammps_data={data} --set class=geldart-{bed} --set settle.min_time=1e3 --set report.stats_every=\$((FB_WARMUP + FB_STEPS)) --steps {steps} --warmup {warmup} --threads {ranks}"; shift 2 ;;
     --data) DATA=$2; shift 2 ;;
     --cache) CACHE=$2; shift 2 ;;
     --codes) CODES=$2; shift 2 ;;
@@ -186,10 +190,11 @@ for bed in $BEDS; do
             /usr/bin/time -f "%e %U %S" -o "$log.time" bash -c "$cmd" > "$log" 2>&1 || true
           cpu=$(cpu_eff "$log.time" "$r")
           clean=$(awk -v c="$cpu" -v m="$MIN_CPU" 'BEGIN{print (c>=m)?"clean":"contended"}')
-          x=$(awk '/particle_steps_per_s:/{v=$NF} END{print (v==""?"FAIL":v)}' "$log")
+          x=$(awk '{for(i=1;i<NF;i++) if($i=="particle_steps_per_s:") v=$(i+1)} END{print (v==""?"FAIL":v)}' "$log")
           echo "   $bed ours np$r rep$rep try$try: $x cpu $cpu $clean (busy before $busy)"
           if [ "$x" = FAIL ]; then echo "$bed ours $r $rep FAIL $busy $cpu $clean" >> "$RESULTS"
-          else echo "$bed ours $r $rep $x - $STEPS $n $r - - $busy $cpu $clean" >> "$RESULTS"; fi
+          else nb=$(awk '/neighbour rebuilds/{for(i=1;i<NF;i++) if($i=="rebuilds"){v=$(i+1)}} END{print (v==""?"-":v)}' "$log")
+               echo "$bed ours $r $rep $x - $STEPS $n $r $nb - $busy $cpu $clean" >> "$RESULTS"; fi
           [ "$clean" = clean ] && break
         done
       fi

@@ -58,7 +58,8 @@ double max_displacement2(FieldSpan<const double, 3> x, FieldSpan<const double, 3
 }
 
 void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
-                         FieldSpan<const double, 1> diameter, const Domain& dom) {
+                         FieldSpan<const double, 1> diameter, const Domain& dom,
+                         const Walls* walls, const std::uint8_t* wall_mask) {
     const std::size_t n = ref.size();
     double d_max = 0;
     for (std::size_t i = 0; i < n; ++i)
@@ -90,7 +91,7 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                     const std::size_t c = bx + g.n[0] * (by + static_cast<std::size_t>(g.n[1]) * bz);
                     for (std::uint32_t q = start[c]; q != start[c + 1]; ++q) {
                         const std::uint32_t j = sorted[q];
-                        if (j == i)
+                        if (j <= i) // half list: the pair belongs to its smaller index
                             continue;
                         const double dx = ref(j, 0) - xi, dy = ref(j, 1) - yi,
                                      dz = ref(j, 2) - zi;
@@ -123,6 +124,35 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
             }
         },
         1024);
+    // Transpose: the entries that name partner j get consecutive slots, in increasing e.
+    nl.rev_offset.assign(n + 1, 0);
+    for (const std::uint32_t j : nl.index)
+        ++nl.rev_offset[j + 1];
+    for (std::size_t i = 0; i < n; ++i)
+        nl.rev_offset[i + 1] += nl.rev_offset[i];
+    nl.rev_pos.resize(nl.index.size());
+    {
+        std::vector<std::uint32_t> fill(nl.rev_offset.begin(), nl.rev_offset.end() - 1);
+        for (std::size_t e = 0; e < nl.index.size(); ++e)
+            nl.rev_pos[e] = fill[nl.index[e]]++;
+    }
+    // Particles that can reach a wall before the next build (or still hold a wall spring).
+    nl.near_wall.clear();
+    if (walls)
+        for (std::size_t i = 0; i < n; ++i) {
+            const double reach = 0.5 * diameter[i] + skin;
+            bool near = wall_mask && wall_mask[i] != 0;
+            for (int w = 0; w < 6 && !near; ++w) {
+                if (!walls->present[w])
+                    continue;
+                const int a = w / 2;
+                const double gap = (w % 2) ? dom.hi[a] - ref(i, a) : ref(i, a) - dom.lo[a];
+                near = gap < reach;
+            }
+            if (near)
+                nl.near_wall.push_back(static_cast<std::uint32_t>(i));
+        }
+    ++nl.generation;
     nl.valid = true;
 }
 

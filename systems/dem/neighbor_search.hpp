@@ -37,10 +37,13 @@ struct BinGrid {
     }
 };
 
-// Builds the full CSR list from `ref` (the positions of the build), in a fixed order: neighbours
-// of i by bin (z, y, x of the 27 bins) then by index. Owner-computes and thread-count independent.
+// Builds the half CSR list (partners j > i), its transpose and, with `walls`, the near-wall list
+// from `ref` (the positions of the build), in a fixed order: partners of i by bin (z, y, x of the
+// 27 bins) then by index. Thread-count independent. `wall_mask` (may be null): particles with a
+// bit set join the near-wall list whatever their distance (their wall spring must be cleared).
 void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
-                         FieldSpan<const double, 1> diameter, const Domain& dom);
+                         FieldSpan<const double, 1> diameter, const Domain& dom,
+                         const Walls* walls = nullptr, const std::uint8_t* wall_mask = nullptr);
 
 // The largest |x_i - ref_i|^2 [m^2] (a maximum: independent of the reduction order).
 [[nodiscard]] double max_displacement2(FieldSpan<const double, 3> x,
@@ -49,7 +52,7 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
 class NeighborSearch {
 public:
     static constexpr std::string_view name = "dem_neighbor_search";
-    using reads = Reads<particle::Position, particle::Diameter, Domain>;
+    using reads = Reads<particle::Position, particle::Diameter, Domain, Walls, WallContactMask>;
     using writes = Writes<NeighborList, ReferencePosition>;
 
     template <class V>
@@ -64,14 +67,16 @@ public:
         // Only the displacement decides a new reference: a restart or a reorder (list invalid)
         // rebuilds from the same reference, so it changes nothing the run computes.
         const bool moved = !nl.reference_valid || max_displacement2(x, cref) > half * half;
+        const auto& walls = v.template get<Walls>();
+        const std::uint8_t* mask = v.template get<WallContactMask>().comp(0);
         if (moved) {
             for (int k = 0; k < 3; ++k)
                 std::copy(x.comp(k), x.comp(k) + n, ref.comp(k));
             nl.reference_valid = true;
-            build_neighbor_list(nl, cref, d, v.template get<Domain>());
+            build_neighbor_list(nl, cref, d, v.template get<Domain>(), &walls, mask);
             ++nl.rebuilds;
         } else if (!nl.valid || nl.offset.size() != n + 1) {
-            build_neighbor_list(nl, cref, d, v.template get<Domain>());
+            build_neighbor_list(nl, cref, d, v.template get<Domain>(), &walls, mask);
             ++nl.resorts;
         }
     }

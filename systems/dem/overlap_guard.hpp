@@ -3,8 +3,7 @@
 // largest overlap stays below 1 % of d_p; report it"). Every step it folds the largest overlap
 // ratio delta/d_p of both contact families into the run record (reported by a probe) and stops the
 // run past the limit (5 % by default): beyond that the linear spring is no longer a model of the
-// contact and the step is too large or the stiffness too small. A contact that found no free
-// history slot is also an error (its tangential spring would be lost silently).
+// contact and the step is too large or the stiffness too small.
 #include "components/dem_fields.hpp"
 #include "engine/access.hpp"
 #include "engine/errors.hpp"
@@ -35,11 +34,6 @@ public:
                                    " (particle-particle " + std::to_string(pp.max_overlap_ratio) +
                                    ", wall " + std::to_string(pw.max_overlap_ratio) +
                                    "): reduce the particle step or raise k_n");
-        if (pp.overflow > 0)
-            throw PhysicsError(ctx.step, std::string(name), std::string(ContactHistory::name),
-                               std::to_string(pp.overflow) +
-                                   " contacts found no free history slot (" +
-                                   std::to_string(ContactHistory::slots) + " per particle)");
     }
 };
 

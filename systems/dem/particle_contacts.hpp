@@ -1,17 +1,26 @@
 #pragma once
-// Particle-particle contact forces and torques, for any ContactLaw, over the full Verlet list.
+// Particle-particle contact forces and torques, for any ContactLaw, over the half Verlet list.
 //
-// Owner computes: particle i sums the forces of all its contacts and updates only its own row of
-// the contact history; the partner evaluates the same pair from its side with the negated normal
-// and relative velocity, which reproduces -F exactly (IEEE negation is exact), so Newton's third
-// law holds without atomics and the result is independent of the thread count. The cost is every
-// pair evaluated twice, against a race-free, reproducible loop.
-//
-// History: row i lists (partner index, spring) of the contacts of i in list order. A contact is
-// looked up first at the position it had last step (the list order is stable between rebuilds),
-// then by a scan of the row; a new contact starts with a zero spring, and a contact whose overlap
-// has ended is dropped, which is how the spring is reset when particles separate.
-//   T_i = sum over contacts of (r_i n) x F_t                                          [N m]
+// Each pair is evaluated once, by its owner (the smaller index), in two passes that are both
+// race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order):
+//   1. over owners i (parallel): for each list entry e = (i, j) evaluate the law, keep the spring
+//      of entry e in place (ContactHistory is aligned with the list), store the pair's force F_e
+//      on i and c_e = n x F_t,e in slot rev_pos[e] of a buffer grouped by partner, and sum the
+//      owned entries into i's force and torque accumulators;
+//   2. over partners j (parallel): add the reactions -F_e and c_e of j's consecutive slots (in
+//      increasing e: the list's transpose), and scale the torque by r_j.
+// A slot holds zeros while its pair does not touch (zeroed at each list build and when a contact
+// ends), so pass 2 sums its slots without a test, reading the buffer in order; pass 1 scatters
+// its writes, which cost less than scattered reads (A/B on the 72 500-particle B bed: 0.91 of
+// the CPU time of a per-entry buffer gathered through the transpose, where pass 2 was 18 % of
+// the samples).
+// Newton's third law holds exactly (the reaction is the negated value). The torque on a from a
+// contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
+//   T_i = r_i sum over contacts of n x F_t                                         [N m]
+// History: entry e keeps the spring of pair e while it touches; a pair whose overlap has ended
+// gets a zero spring (the reset), so a contact that starts again starts from zero. After a list
+// rebuild, a reorder or a restart ContactHistory::align() maps the touching pairs onto the new
+// list by partner before the first pass.
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
 #include "engine/access.hpp"
@@ -55,116 +64,137 @@ public:
         auto f = v.template get<particle::ContactForce>();
         auto t = v.template get<particle::ContactTorque>();
         const std::size_t n = x.size();
-        if (hist.size() != n)
-            hist.resize(n);
+        if (hist.aligned_to != nl.generation) {
+            if (hist.size() != n)
+                hist.resize(n);
+            hist.align(nl.offset, nl.index, nl.generation);
+        }
+        if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
+            pair_.assign(6 * nl.index.size(), 0.0);
+            pair_generation_ = nl.generation;
+        }
         const double dt = ctx.dt;
         const double* xp[3] = {x.comp(0), x.comp(1), x.comp(2)};
         const double* up[3] = {u.comp(0), u.comp(1), u.comp(2)};
         const double* wp[3] = {w.comp(0), w.comp(1), w.comp(2)};
+        double* fp[3] = {f.comp(0), f.comp(1), f.comp(2)};
+        double* tp[3] = {t.comp(0), t.comp(1), t.comp(2)};
         const double* dp = d.comp(0);
         const double* imp = inv_m.comp(0);
         const std::uint8_t* matp = mat.comp(0);
         const std::uint32_t* off = nl.offset.data();
         const std::uint32_t* nb = nl.index.data();
-        constexpr std::uint32_t slots = ContactHistory::slots;
+        const std::uint32_t* slot = nl.rev_pos.data();
+        double* spring = hist.spring.data();
+        std::uint8_t* touching = hist.touching.data();
+        double* pf = pair_.data();
 
-        auto body = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
-            std::uint32_t new_p[slots];
-            double new_s[3 * slots];
+        auto owners = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
                 const Vec3 xi{xp[0][i], xp[1][i], xp[2][i]};
                 const Vec3 vi{up[0][i], up[1][i], up[2][i]};
                 const Vec3 wi{wp[0][i], wp[1][i], wp[2][i]};
                 const double ri = 0.5 * dp[i];
                 const double inv_mi = imp[i];
-                const std::size_t row = i * slots;
-                const std::uint32_t old_count = hist.count[i];
-                const std::uint32_t* old_p = &hist.partner[row];
-                const double* old_s = &hist.spring[row * 3];
                 const Law* law_row = &laws_[static_cast<std::size_t>(matp[i]) * count_];
-                Vec3 fi{}, ti{};
-                std::uint32_t nc = 0, cursor = 0;
+                Vec3 fi{}, ci{};
                 for (std::uint32_t e = off[i]; e != off[i + 1]; ++e) {
                     const std::uint32_t j = nb[e];
                     const Vec3 dx{xp[0][j] - xi.x, xp[1][j] - xi.y, xp[2][j] - xi.z};
                     const double rj = 0.5 * dp[j];
                     const double rsum = ri + rj;
                     const double d2 = dot(dx, dx);
-                    if (d2 >= rsum * rsum || d2 == 0.0)
+                    double* s_e = spring + 3 * e;
+                    if (d2 >= rsum * rsum || d2 == 0.0) {
+                        if (touching[e]) { // the contact ended: its spring resets
+                            s_e[0] = s_e[1] = s_e[2] = 0.0;
+                            touching[e] = 0;
+                            std::fill(pf + 6 * slot[e], pf + 6 * slot[e] + 6, 0.0);
+                        }
                         continue;
+                    }
                     const double dist = std::sqrt(d2);
                     const Vec3 nrm = (1.0 / dist) * dx;
                     const Vec3 vj{up[0][j], up[1][j], up[2][j]};
                     const Vec3 wj{wp[0][j], wp[1][j], wp[2][j]};
-                    const Vec3 vc_i = vi + cross(wi, ri * nrm);
-                    const Vec3 vc_j = vj + cross(wj, rj * (-nrm));
-                    contact::Pair p{rsum - dist, nrm, vc_i - vc_j, 1.0 / (inv_mi + imp[j])};
-                    // The spring of this pair from the last step, if it was in contact.
-                    Vec3 s{};
-                    std::uint32_t k = cursor < old_count && old_p[cursor] == j ? cursor : old_count;
-                    if (k == old_count)
-                        for (std::uint32_t q = 0; q < old_count; ++q)
-                            if (old_p[q] == j) {
-                                k = q;
-                                break;
-                            }
-                    if (k != old_count) {
-                        s = {old_s[3 * k], old_s[3 * k + 1], old_s[3 * k + 2]};
-                        cursor = k + 1;
-                    }
-                    const contact::Result res =
-                        law_row[matp[j]].evaluate(p, s, dt);
+                    // v_rel = (v_i + w_i x r_i n) - (v_j + w_j x (-r_j n))
+                    const Vec3 v_rel = (vi - vj) + cross(ri * wi + rj * wj, nrm);
+                    contact::Pair p{rsum - dist, nrm, v_rel, 1.0 / (inv_mi + imp[j])};
+                    Vec3 s{s_e[0], s_e[1], s_e[2]};
+                    const contact::Result res = law_row[matp[j]].evaluate(p, s, dt);
+                    s_e[0] = s.x;
+                    s_e[1] = s.y;
+                    s_e[2] = s.z;
+                    touching[e] = 1;
+                    const Vec3 c = cross(nrm, res.tangential);
+                    double* q = pf + 6 * slot[e];
+                    q[0] = res.force.x;
+                    q[1] = res.force.y;
+                    q[2] = res.force.z;
+                    q[3] = c.x;
+                    q[4] = c.y;
+                    q[5] = c.z;
                     fi += res.force;
-                    ti += cross(ri * nrm, res.tangential);
+                    ci += c;
                     acc.max_overlap_ratio =
                         std::max(acc.max_overlap_ratio, p.delta / std::min(dp[i], dp[j]));
                     ++acc.contacts;
                     acc.sliding += res.sliding ? 1 : 0;
-                    if (nc < slots) {
-                        new_p[nc] = j;
-                        new_s[3 * nc] = s.x;
-                        new_s[3 * nc + 1] = s.y;
-                        new_s[3 * nc + 2] = s.z;
-                        ++nc;
-                    } else {
-                        ++acc.overflow; // reported by the overlap guard as a PhysicsError
-                    }
                 }
-                // Only row i is written here, and only by this iteration.
-                hist.count[i] = static_cast<std::uint8_t>(nc);
-                std::copy(new_p, new_p + nc, &hist.partner[row]);
-                std::copy(new_s, new_s + 3 * nc, &hist.spring[row * 3]);
-                f(i, 0) = fi.x;
-                f(i, 1) = fi.y;
-                f(i, 2) = fi.z;
-                t(i, 0) = ti.x;
-                t(i, 1) = ti.y;
-                t(i, 2) = ti.z;
+                // Only row i of the accumulators is written here, and only by this iteration.
+                fp[0][i] = fi.x;
+                fp[1][i] = fi.y;
+                fp[2][i] = fi.z;
+                tp[0][i] = ci.x;
+                tp[1][i] = ci.y;
+                tp[2][i] = ci.z;
             }
             return acc;
         };
+        const std::uint32_t* roff = nl.rev_offset.data();
+        auto partners = [&](std::size_t b, std::size_t end) {
+            for (std::size_t j = b; j != end; ++j) {
+                Vec3 fj{fp[0][j], fp[1][j], fp[2][j]};
+                Vec3 cj{tp[0][j], tp[1][j], tp[2][j]};
+                for (std::uint32_t k = roff[j]; k != roff[j + 1]; ++k) {
+                    const double* q = pf + 6 * k;
+                    fj -= Vec3{q[0], q[1], q[2]};
+                    cj += Vec3{q[3], q[4], q[5]};
+                }
+                const double rj = 0.5 * dp[j];
+                fp[0][j] = fj.x;
+                fp[1][j] = fj.y;
+                fp[2][j] = fj.z;
+                tp[0][j] = rj * cj.x;
+                tp[1][j] = rj * cj.y;
+                tp[2][j] = rj * cj.z;
+            }
+        };
         // Maxima and integer counts: the reduction order cannot change the result.
         auto& stats = v.template get<ParticleContactStats>();
-        constexpr std::size_t grain = 512;
+        constexpr std::size_t grain = 1024;
         if (n <= grain) { // one block: skip the task machinery (tests, tiny scenes)
             static_cast<ContactStats&>(stats) =
-                body(tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{});
+                owners(tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{});
+            partners(0, n);
             return;
         }
         static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
-            tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{}, body,
+            tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{}, owners,
             [](ContactStats a, const ContactStats& b) {
                 a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
                 a.contacts += b.contacts;
                 a.sliding += b.sliding;
-                a.overflow += b.overflow;
                 return a;
             });
+        parallel_for_blocks(n, partners, grain);
     }
 
 private:
     std::size_t count_;
     std::vector<Law> laws_;
+    std::vector<double> pair_; // per list slot: F on the owner (3), n x F_t (3)
+    std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
 
 } // namespace fb::dem

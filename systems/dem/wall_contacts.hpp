@@ -5,6 +5,8 @@
 //   v_rel = v + w x (r n),  m_ab = m.
 // Each particle keeps one tangential spring per wall (WallSpring, a particle column, so sorting
 // and checkpoints carry it); it is zeroed when the particle leaves the wall.
+// Only the particles of NeighborList::near_wall are visited (those that can reach a wall before
+// the next list build); the others hold a zero wall force and torque, set once per list build.
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
@@ -25,9 +27,10 @@ class WallContacts {
 public:
     static constexpr std::string_view name = "dem_wall_contacts";
     using reads = Reads<particle::Position, particle::Velocity, particle::AngularVelocity,
-                        particle::Diameter, particle::Mass, particle::Material, Domain, Walls>;
-    using writes = Writes<WallSpring, WallContactMask, WallContactStats>;
-    using overwrites = Overwrites<particle::WallForce, particle::WallTorque>;
+                        particle::Diameter, particle::Mass, particle::Material, Domain, Walls,
+                        NeighborList>;
+    using writes = Writes<WallSpring, WallContactMask, WallContactStats, particle::WallForce,
+                          particle::WallTorque>;
 
     explicit WallContacts(const MaterialTable& t) {
         for (const auto& m : t.wall)
@@ -50,8 +53,20 @@ public:
         auto f = v.template get<particle::WallForce>();
         auto t = v.template get<particle::WallTorque>();
         const double dt = ctx.dt;
+        const auto& nl = v.template get<NeighborList>();
+        if (nl.generation != generation_ || f.size() != size_) {
+            // A new list (or a reorder): particles that left the near-wall list keep no force.
+            for (int k = 0; k < 3; ++k) {
+                std::fill(f.comp(k), f.comp(k) + f.size(), 0.0);
+                std::fill(t.comp(k), t.comp(k) + t.size(), 0.0);
+            }
+            generation_ = nl.generation;
+            size_ = f.size();
+        }
+        const std::uint32_t* near = nl.near_wall.data();
         auto body = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
-            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            for (std::size_t q = r.begin(); q != r.end(); ++q) {
+                const std::size_t i = near[q];
                 const double ri = 0.5 * d[i];
                 Vec3 fi{}, ti{};
                 std::uint8_t bits = mask[i];
@@ -102,13 +117,14 @@ public:
         };
         auto& stats = v.template get<WallContactStats>();
         constexpr std::size_t grain = 2048;
-        if (x.size() <= grain) { // one block: skip the task machinery (tests, tiny scenes)
+        const std::size_t n_near = nl.near_wall.size();
+        if (n_near <= grain) { // one block: skip the task machinery (tests, tiny scenes)
             static_cast<ContactStats&>(stats) =
-                body(tbb::blocked_range<std::size_t>(0, x.size(), grain), ContactStats{});
+                body(tbb::blocked_range<std::size_t>(0, n_near, grain), ContactStats{});
             return;
         }
         static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
-            tbb::blocked_range<std::size_t>(0, x.size(), grain), ContactStats{}, body,
+            tbb::blocked_range<std::size_t>(0, n_near, grain), ContactStats{}, body,
             [](ContactStats a, const ContactStats& b) {
                 a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
                 a.contacts += b.contacts;
@@ -119,6 +135,8 @@ public:
 
 private:
     std::vector<Law> laws_;
+    std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
+    std::size_t size_ = 0;
 };
 
 } // namespace fb::dem

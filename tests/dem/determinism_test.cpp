@@ -70,8 +70,9 @@ void check_same(const State& a, const State& b) {
     CHECK(same_bits(a.v, b.v));
     CHECK(same_bits(a.w, b.w));
     CHECK(same_bits(a.ws, b.ws));
-    CHECK(a.h.count == b.h.count);
+    CHECK(a.h.offset == b.h.offset);
     CHECK(a.h.partner == b.h.partner);
+    CHECK(a.h.touching == b.h.touching);
     CHECK(same_bits(a.h.spring, b.h.spring));
 }
 } // namespace
@@ -114,6 +115,6 @@ TEST_CASE("N + N steps with a restart in between equal 2N steps bit for bit") {
     CHECK(second->step_index() == n);
     run(*second, 2, n);
     std::filesystem::remove(path);
-    CHECK(second->world().get<dem::ContactHistory>().count.size() == 3000);
+    CHECK(second->world().get<dem::ContactHistory>().size() == 3000);
     check_same(state(*whole), state(*second));
 }

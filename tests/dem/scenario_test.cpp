@@ -2,6 +2,8 @@
 // and the rest criterion stopping the run.
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
+#include "components/world_params.hpp"
+#include "engine/errors.hpp"
 #include "scenarios/scenario.hpp"
 #include "scenarios/settle_bed.hpp"
 
@@ -71,4 +73,75 @@ TEST_CASE("bed_stats of a cubic lattice") {
     const BedStats b = bed_stats(w);
     CHECK(b.height == doctest::Approx(1.5e-3).epsilon(1e-12));
     CHECK(b.porosity == doctest::Approx(1 - std::numbers::pi / 6).epsilon(1e-12));
+}
+
+// Why: bench/peers times our DEM on the peers' own settled bed; the import must give exactly the
+// positions, diameters, densities and velocities of the file (ids sorted), and the file's box.
+TEST_CASE("settle-bed starts from a LAMMPS data file exactly") {
+    const fs::path f = fs::temp_directory_path() / "fb_lammps_import.data";
+    {
+        std::ofstream o(f);
+        o << "LAMMPS data file via write_data, test\n\n3 atoms\n2 atom types\n\n"
+             "0 0.004 xlo xhi\n0 0.003 ylo yhi\n0 0.01 zlo zhi\n\nAtoms # sphere\n\n"
+             "3 1 0.00055 2525 0.0031 0.0012 0.0004 0 0 0\n"
+             "1 1 0.0005 2525 0.00025 0.00026 0.00027\n"
+             "2 1 4.5e-4 2000 0.001 0.002 0.003 # a comment\n\n"
+             "Velocities\n\n2 0.1 0.2 0.3 1 2 3\n1 -0.1 0 0 0 0 0\n3 0 0 -0.01 0 0 5\n";
+    }
+    auto sim = build({"init.lammps_data=" + f.string()});
+    World& w = sim->world();
+    REQUIRE(w.particles().size() == 3);
+    auto x = w.span<particle::Position>();
+    auto v = w.span<particle::Velocity>();
+    auto om = w.span<particle::AngularVelocity>();
+    auto d = w.span<particle::Diameter>();
+    auto m = w.span<particle::Mass>();
+    auto id = w.span<particle::Id>();
+    // Sorted by id; every number read back exactly (the same decimal -> double conversion).
+    CHECK(id[0] == 0);
+    CHECK(id[2] == 2);
+    CHECK(x(0, 0) == 0.00025);
+    CHECK(x(0, 2) == 0.00027);
+    CHECK(x(1, 1) == 0.002);
+    CHECK(x(2, 0) == 0.0031);
+    CHECK(d[0] == 0.0005);
+    CHECK(d[1] == 4.5e-4);
+    CHECK(d[2] == 0.00055);
+    CHECK(v(1, 2) == 0.3);
+    CHECK(om(1, 0) == 1.0);
+    CHECK(om(2, 2) == 5.0);
+    CHECK(m[1] == doctest::Approx(2000 * std::numbers::pi / 6 * 4.5e-4 * 4.5e-4 * 4.5e-4).epsilon(1e-15));
+    const auto& dom = w.get<Domain>();
+    CHECK(dom.hi[0] == 0.004);
+    CHECK(dom.hi[1] == 0.003);
+    CHECK(dom.hi[2] == 0.01);
+    // It runs from there.
+    RunOptions o;
+    o.quiet = true;
+    CHECK(sim->run(o) == RunStatus::finished);
+    fs::remove(f);
+}
+
+// Why: a bad data file is a user mistake: a ConfigError naming the parameter, before any step.
+TEST_CASE("a LAMMPS data file whose atom count disagrees is a ConfigError on init.lammps_data") {
+    const fs::path f = fs::temp_directory_path() / "fb_lammps_bad.data";
+    {
+        std::ofstream o(f);
+        o << "title\n\n2 atoms\n\n0 1 xlo xhi\n0 1 ylo yhi\n0 1 zlo zhi\n\nAtoms # sphere\n\n"
+             "1 1 0.0005 2525 0.1 0.1 0.1\n";
+    }
+    try {
+        (void)build({"init.lammps_data=" + f.string()});
+        FAIL("no error");
+    } catch (const ConfigError& e) {
+        CHECK(e.key() == "init.lammps_data");
+        CHECK(std::string(e.what()).find("the Atoms section has 1") != std::string::npos);
+    }
+    try {
+        (void)build({"init.lammps_data=/nonexistent/bed.data"});
+        FAIL("no error");
+    } catch (const ConfigError& e) {
+        CHECK(e.key() == "init.lammps_data");
+    }
+    fs::remove(f);
 }

@@ -6,6 +6,8 @@
 
 #include <doctest/doctest.h>
 
+#include <sstream>
+
 #include <algorithm>
 #include <random>
 #include <set>
@@ -35,9 +37,7 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
     for (std::size_t i = 0; i < n; ++i) {
         std::set<std::uint32_t> want, got(nl.index.begin() + nl.offset[i],
                                           nl.index.begin() + nl.offset[i + 1]);
-        for (std::size_t j = 0; j < n; ++j) {
-            if (i == j)
-                continue;
+        for (std::size_t j = i + 1; j < n; ++j) { // half list: the row of the smaller index
             double s = 0;
             for (int k = 0; k < 3; ++k)
                 s += (x(i, k) - x(j, k)) * (x(i, k) - x(j, k));
@@ -52,29 +52,55 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
     CHECK(expected > n); // dense enough to mean something
 }
 
-// Why: the tangential spring must follow its contact when the particle arrays are reordered.
+// Why: the tangential spring must follow its contact when the particle arrays are reordered, and
+// change sign when the pair changes owner (the smaller index, seen from the other side).
 TEST_CASE("contact history survives a permutation of the particles") {
     dem::ContactHistory h;
-    h.resize(3);
-    // 0 touches 2, 2 touches 0 and 1, 1 touches 2.
-    h.count = {1, 1, 2};
-    h.partner[0 * 16] = 2;
-    h.spring[0] = 1.0;
-    h.partner[1 * 16] = 2;
-    h.spring[16 * 3] = 2.0;
-    h.partner[2 * 16] = 0;
-    h.spring[2 * 16 * 3] = -1.0;
-    h.partner[2 * 16 + 1] = 1;
-    h.spring[(2 * 16 + 1) * 3] = -2.0;
-    const std::vector<std::uint32_t> new_to_old{2, 0, 1}; // new 0 = old 2, ...
+    // Pairs (0, 2) spring 1 and (1, 2) spring 2, both touching; (0, 1) listed but not touching.
+    h.offset = {0, 2, 3, 3};
+    h.partner = {2, 1, 2};
+    h.spring = {1.0, 0.5, 0, 9.0, 9.0, 9.0, 2.0, 0, 0};
+    h.touching = {1, 0, 1};
+    h.aligned_to = 7;
+    const std::vector<std::uint32_t> new_to_old{2, 0, 1}; // new 0 = old 2, new 1 = old 0, ...
     h.permute(new_to_old);
-    CHECK(h.count[0] == 2);
-    CHECK(h.partner[0] == 1); // old 0 is new 1
+    CHECK(h.aligned_to == dem::ContactHistory::unaligned);
+    // Old (0, 2) is new (1, 0): owner 0, partner 1, spring negated; old (1, 2) is new (2, 0).
+    REQUIRE(h.offset == std::vector<std::uint32_t>{0, 2, 2, 2});
+    CHECK(h.partner[0] == 1);
     CHECK(h.spring[0] == -1.0);
+    CHECK(h.spring[1] == -0.5);
     CHECK(h.partner[1] == 2);
     CHECK(h.spring[3] == -2.0);
-    CHECK(h.partner[16] == 0);
-    CHECK(h.spring[16 * 3] == 1.0);
+    // Aligning onto a list in another order finds the springs by partner.
+    h.align({0, 2, 2, 2}, {2, 1}, 8);
+    CHECK(h.aligned_to == 8);
+    CHECK(h.spring[0] == -2.0);
+    CHECK(h.spring[3] == -1.0);
+    CHECK(h.touching == std::vector<std::uint8_t>{1, 1});
+    // A pair that is not in the new list has separated: dropped.
+    h.align({0, 1, 1, 1}, {1}, 9);
+    CHECK(h.spring[0] == -1.0);
+    CHECK(h.contacts() == 1);
+}
+
+// Why: the checkpoint keeps only the touching pairs and a restart aligns them with the rebuilt
+// list; the round trip must keep every spring bit for bit.
+TEST_CASE("contact history save and load keep the touching pairs") {
+    dem::ContactHistory h;
+    h.offset = {0, 2, 3, 3};
+    h.partner = {2, 1, 2};
+    h.spring = {1.0, 0.5, 0, 0, 0, 0, 2.0, 0, 0.25};
+    h.touching = {1, 0, 1};
+    std::stringstream ss;
+    h.save(ss);
+    dem::ContactHistory g;
+    g.load(ss);
+    REQUIRE(ss.good());
+    CHECK(g.offset == std::vector<std::uint32_t>{0, 1, 2, 2});
+    g.align(h.offset, h.partner, 3);
+    CHECK(g.touching == h.touching);
+    CHECK(g.spring == h.spring);
 }
 
 // Why: a step above t_c/10 under-resolves every collision; the user must hear it at setup, with
