@@ -45,6 +45,15 @@ struct GasParams {
     double tolerance = 1e-10;             // pressure solve: relative residual |r|/|b|
     int max_iterations = 1000;
     bool ic_preconditioner = true;        // block incomplete Cholesky (29 vs 78 CG iterations on the B grid); false: Jacobi
+    // Health check after every gas step (gas_step.hpp): the largest face Courant number
+    // |u| dt / h must stay at or below this, or the step throws PhysicsError. The convection is
+    // explicit (Euler in time) with the van Leer limiter, which falls back to first-order upwind
+    // at every extremum; upwind is unstable for a Courant number above 1, so 1 is the bound past
+    // which a run cannot stay bounded (the scheme is provably TVD only up to 1/2: Sweby 1984,
+    // psi <= 2 and psi(r)/r <= 2). A stop, not an accuracy target: choose dt for <= 0.5. With
+    // drag, the number compared is C_e = 1/2 + f (C - 1/2) for C > 1/2, f = eps rho/(eps rho +
+    // dt K) the implicit drag's relaxation (gas_solver.cpp, effective_courant).
+    double max_courant = 1.0;
 };
 
 // Statistics of the pressure solve, per gas step.
@@ -56,6 +65,7 @@ struct PressureSolverStats {
     std::int64_t total_iterations = 0;
     std::int64_t max_iterations = 0;
     double max_continuity_residual = 0.0; // max_c |(M-M_old)V/dt + sum F| / (M V/dt), last step
+    double max_courant = 0.0;             // largest face Courant number C_e (max_courant above), last step
 };
 
 } // namespace fb::gas

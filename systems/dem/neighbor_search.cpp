@@ -35,7 +35,9 @@ std::array<int, 3> BinGrid::bin3(double x, double y, double z) const noexcept {
     for (int k = 0; k < 3; ++k) {
         // Clamped: a particle slightly outside the box (a wall overlap) bins with the edge.
         const double c = std::floor((p[k] - lo[k]) * inv_h[k]);
-        b[k] = c < 0 ? 0 : (c >= n[k] ? n[k] - 1 : static_cast<int>(c));
+        // !(c >= 0) also sends NaN to bin 0 (the caller refuses non-finite positions; this only
+        // keeps a bad value from indexing outside the bins).
+        b[k] = !(c >= 0) ? 0 : (c >= n[k] ? n[k] - 1 : static_cast<int>(c));
     }
     return b;
 }
@@ -47,14 +49,17 @@ double max_displacement2(FieldSpan<const double, 3> x, FieldSpan<const double, 3
         const double *r0 = ref.comp(0), *r1 = ref.comp(1), *r2 = ref.comp(2);
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             const double a = x0[i] - r0[i], b = x1[i] - r1[i], c = x2[i] - r2[i];
-            m = std::max(m, a * a + b * b + c * c);
+            const double q = a * a + b * b + c * c;
+            m = (q > m || q != q) ? q : m; // NaN sticks: once m is NaN, q > m is false
         }
         return m;
     };
     const tbb::blocked_range<std::size_t> all(0, n, default_grain);
     if (n <= default_grain)
         return block(all, 0.0);
-    return tbb::parallel_reduce(all, 0.0, block, [](double a, double b) { return std::max(a, b); });
+    return tbb::parallel_reduce(all, 0.0, block, [](double a, double b) {
+        return a != a ? a : (b != b ? b : std::max(a, b));
+    });
 }
 
 void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,

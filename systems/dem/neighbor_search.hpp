@@ -14,10 +14,13 @@
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
 #include "engine/access.hpp"
+#include "engine/errors.hpp"
 #include "engine/field_span.hpp"
 #include "engine/step_context.hpp"
 
+#include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace fb::dem {
@@ -56,7 +59,7 @@ public:
     using writes = Writes<NeighborList, ReferencePosition>;
 
     template <class V>
-    void run(const StepContext&, V& v) {
+    void run(const StepContext& ctx, V& v) {
         auto x = v.template get<particle::Position>();
         auto d = v.template get<particle::Diameter>();
         auto& nl = v.template get<NeighborList>();
@@ -66,7 +69,10 @@ public:
         const double half = 0.5 * nl.skin;
         // Only the displacement decides a new reference: a restart or a reorder (list invalid)
         // rebuilds from the same reference, so it changes nothing the run computes.
-        const bool moved = !nl.reference_valid || max_displacement2(x, cref) > half * half;
+        const double m2 = nl.reference_valid ? max_displacement2(x, cref) : 0.0;
+        const bool moved = !nl.reference_valid || !(m2 <= half * half); // NaN: rebuild, refuse
+        if (moved)
+            refuse_non_finite(ctx, x);
         const auto& walls = v.template get<Walls>();
         const std::uint8_t* mask = v.template get<WallContactMask>().comp(0);
         if (moved) {
@@ -79,6 +85,21 @@ public:
             build_neighbor_list(nl, cref, d, v.template get<Domain>(), &walls, mask);
             ++nl.resorts;
         }
+    }
+
+private:
+    // A NaN or infinite position would bin anywhere: stop with the particle named instead (the
+    // particle guard checks only every few steps). Runs on rebuilds only, and a non-finite
+    // displacement always forces one.
+    static void refuse_non_finite(const StepContext& ctx, FieldSpan<const double, 3> x) {
+        for (std::size_t i = 0; i < x.size(); ++i)
+            if (!std::isfinite(x(i, 0)) || !std::isfinite(x(i, 1)) || !std::isfinite(x(i, 2)))
+                throw PhysicsError(ctx.step, "dem_neighbor_search", "position",
+                                   "particle row " + std::to_string(i) + " has a non-finite "
+                                   "position (" + std::to_string(x(i, 0)) + ", " +
+                                   std::to_string(x(i, 1)) + ", " + std::to_string(x(i, 2)) +
+                                   ") m: the run became unstable before this step (reduce "
+                                   "the particle step or check the forces)");
     }
 };
 

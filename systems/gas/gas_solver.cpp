@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -35,6 +36,26 @@ struct Lattice {
         return std::size_t(c[0]) + std::size_t(N[0]) * (std::size_t(c[1]) + std::size_t(N[1]) * std::size_t(c[2]));
     }
 };
+
+// %g-style text of a number (std::to_string prints 1e-10 as 0.000000).
+std::string num(double v, int digits = 4) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+    return buf;
+}
+
+// The face Courant number the health check compares with GasParams::max_courant. The van Leer
+// scheme is first-order upwind at extrema; with the drag implicit, the upwind step of a grid-scale
+// perturbation is delta' = f (1 - C (1 - e^{-ikh})) delta, C = |u| dt / h, f = eps rho / (eps rho +
+// dt K) <= 1 (the predictor's relaxation), so |g|max = f |1 - 2C|. That equals |1 - 2 C_e| for
+// C_e = 1/2 + f (C - 1/2): the Courant number of a drag-free upwind step as close to unstable.
+// Without drag (f = 1) C_e = C; in a packed bed the drag lets C exceed 1 (the 6 m/s jet into an
+// FCC bed, tests/stability, at dt = 1e-5 s: C = 1.17 gives C_e = 1.06). f is this step's (the
+// drag coefficient lags one step, zero at a run's first step: hence C is taken of the velocity
+// the step convected, u^n, which is the pair the step's stability depends on). NaN stays NaN.
+inline double effective_courant(double C, double f) noexcept {
+    return C > 0.5 ? 0.5 + f * (C - 0.5) : C;
+}
 
 inline double van_leer(double r) noexcept { return (r + std::abs(r)) / (1.0 + std::abs(r)); }
 
@@ -318,12 +339,17 @@ struct GasSolver::Impl {
     bool ready = false;
     std::array<Lattice, 3> fl;      // face lattices
     Lattice cl;                     // cell lattice
-    std::array<std::vector<double>, 3> up, fp, ustar, dcoef, erf;
+    std::array<std::vector<double>, 3> up, fp, ustar, dcoef, erf, relax;
     std::vector<double> er, emu, divu, pcorr;
     // Boundary type per boundary face, [d][hi][tangential raw index]; with the patch pointer.
     std::array<std::array<std::vector<const BoundaryPatch*>, 2>, 3> bpatch;
     PressureOperator A;
     std::vector<double> b, x, plane_sum;
+    // Health check, per plane of constant k (fused into the correction and the cell update): the
+    // largest face Courant number per direction (NaN if a velocity is NaN), the number of cells
+    // with a non-finite or non-positive pressure or density.
+    std::array<std::vector<double>, 3> plane_courant;
+    std::vector<std::size_t> plane_bad;
 
     void init(const Grid& g) {
         grid = g;
@@ -336,6 +362,7 @@ struct GasSolver::Impl {
             ustar[d].assign(g.faces(d), 0.0);
             dcoef[d].assign(g.faces(d), 0.0);
             erf[d].assign(g.faces(d), 0.0);
+            relax[d].assign(g.faces(d), 1.0);
         }
         cl.init(g.n);
         er.assign(cl.size(), 0.0);
@@ -345,6 +372,9 @@ struct GasSolver::Impl {
         b.assign(g.cells(), 0.0);
         x.assign(g.cells(), 0.0);
         plane_sum.assign(std::size_t(g.n[2]), 0.0);
+        for (int d = 0; d < 3; ++d)
+            plane_courant[d].assign(std::size_t(fl[d].N[2]), 0.0);
+        plane_bad.assign(std::size_t(g.n[2]), 0);
         ready = true;
     }
 
@@ -466,6 +496,104 @@ GasSolver::~GasSolver() = default;
 GasSolver::GasSolver(GasSolver&&) noexcept = default;
 GasSolver& GasSolver::operator=(GasSolver&&) noexcept = default;
 
+namespace {
+
+const char* const velocity_name[3] = {"u_x", "u_y", "u_z"};
+
+// The per-step health check (STYLE.md §10), on the reductions the correction and the cell update
+// left per plane: every velocity finite, the face Courant number of the velocity the step convected
+// (effective_courant) <= par.max_courant,
+// every pressure and density finite and positive. On a violation the offending face or cell is
+// found by a serial scan in storage order (only then: the check itself costs one compare per
+// face and cell), so the report is the same for any thread count. The velocity comes first: past
+// the Courant limit it is the cause, the pressure and density follow it.
+void health_check(const std::array<std::vector<double>, 3>& plane_courant,
+                  const std::array<std::vector<double>, 3>& relax,
+                  const std::array<Lattice, 3>& fl, const std::array<std::vector<double>, 3>& up,
+                  const std::vector<std::size_t>& plane_bad, const Grid& grid, const GasParams& par,
+                  double dt, std::int64_t step_index, const GasState& s, PressureSolverStats& stats) {
+    double courant = 0;
+    bool nan_u = false;
+    for (int d = 0; d < 3; ++d)
+        for (double c : plane_courant[d]) {
+            nan_u = nan_u || std::isnan(c);
+            courant = std::max(courant, c);
+        }
+    stats.max_courant = nan_u ? std::numeric_limits<double>::quiet_NaN() : courant;
+    const auto& h = grid.h;
+    auto where = [](const std::array<int, 3>& f) {
+        return "(" + std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ")";
+    };
+    if (nan_u || !(courant <= par.max_courant)) {
+        // The first non-finite face, else the face with the largest Courant number.
+        int bd = -1;
+        std::size_t bf = 0;
+        double best = -1;
+        for (int d = 0; d < 3 && !(bd >= 0 && !std::isfinite(best)); ++d) {
+            std::array<int, 3> N = grid.n;
+            N[d] += 1;
+            std::size_t f = 0;
+            for (int k = 0; k < N[2] && !(bd >= 0 && !std::isfinite(best)); ++k)
+                for (int j = 0; j < N[1] && !(bd >= 0 && !std::isfinite(best)); ++j)
+                    for (int i = 0; i < N[0]; ++i, ++f) {
+                        const double cf = effective_courant(std::abs(up[d][fl[d].at(i, j, k)]) * (dt / h[d]),
+                                                            relax[d][f]) + (s.u[d][f] - s.u[d][f]);
+                        if (!std::isfinite(cf)) {
+                            bd = d;
+                            bf = f;
+                            best = cf;
+                            break;
+                        }
+                        if (cf > best) {
+                            bd = d;
+                            bf = f;
+                            best = cf;
+                        }
+                    }
+        }
+        std::array<std::size_t, 3> N{std::size_t(grid.n[0]), std::size_t(grid.n[1]), std::size_t(grid.n[2])};
+        N[std::size_t(bd)] += 1; // the face lattice of direction bd
+        const std::array<int, 3> fi{int(bf % N[0]), int(bf / N[0] % N[1]), int(bf / (N[0] * N[1]))};
+        const double u = s.u[bd][bf], u_old = up[bd][fl[bd].at(fi)];
+        const std::string at = "face " + where(fi) + " of " + velocity_name[bd] + " (" +
+                               velocity_name[bd] + " = " + num(u_old) + " m/s convected this step, " +
+                               num(u) + " m/s after it; dt = " + num(dt) + " s, h = " + num(h[bd]) + " m)";
+        if (!std::isfinite(u) || !std::isfinite(u_old))
+            throw PhysicsError(step_index, "gas_step", velocity_name[bd],
+                               "non-finite gas velocity at " + at +
+                                   " (a NaN or Inf upstream: drag force, porosity or the state)");
+        const double C = std::abs(u_old) * (dt / h[bd]), f = relax[bd][bf];
+        throw PhysicsError(
+            step_index, "gas_step", velocity_name[bd],
+            "Courant number " + num(best) + " at " + at + " exceeds the limit " +
+                num(par.max_courant) + " (GasParams::max_courant): |u| dt / h = " + num(C) +
+                (f < 1 ? ", relaxed by the implicit drag (f = " + num(f) + ") to 1/2 + f (C - 1/2)" : std::string()) +
+                "; the explicit van Leer convection is unstable past the limit. Reduce run.dt to "
+                "about " + num(dt * par.max_courant / best, 3) + " s or less");
+    }
+    std::size_t bad = 0;
+    for (std::size_t b : plane_bad)
+        bad += b;
+    if (bad == 0)
+        return;
+    const std::size_t nc = grid.cells();
+    std::size_t c = 0;
+    while (c < nc && s.p[c] > 0 && std::isfinite(s.p[c]) && s.rho[c] > 0 && std::isfinite(s.rho[c]))
+        ++c;
+    const bool p_bad = !(s.p[c] > 0 && std::isfinite(s.p[c]));
+    const std::array<int, 3> ci{int(c % std::size_t(grid.n[0])),
+                                int(c / std::size_t(grid.n[0]) % std::size_t(grid.n[1])),
+                                int(c / (std::size_t(grid.n[0]) * std::size_t(grid.n[1])))};
+    throw PhysicsError(step_index, "gas_step", p_bad ? "pressure" : "rho_g",
+                       std::string(p_bad ? "pressure" : "density") + " not finite and positive at cell " +
+                           where(ci) + ": P = " + num(s.p[c]) + " Pa, rho_g = " + num(s.rho[c]) +
+                           " kg/m^3, eps_g = " + num(s.eps[c]) + " (" + std::to_string(bad) +
+                           " such cells; largest face Courant number " + num(courant) + ", limit " +
+                           num(par.max_courant) + "). Reduce run.dt");
+}
+
+} // namespace
+
 void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& par,
                      const std::array<double, 3>& g, double t, double dt, std::int64_t step_index,
                      GasState& s, PressureSolverStats& stats) {
@@ -480,6 +608,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     const std::size_t nc = grid.cells();
     const double RT = par.gas_constant * par.temperature;
     const Lattice& CL = m.cl;
+    constexpr double max_finite = std::numeric_limits<double>::max();
 
     // 0. Old mass; padded copies of the state.
     std::copy(s.mass, s.mass + nc, s.mass_old);
@@ -560,6 +689,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     un = (hi ? -1.0 : 1.0) * p->inlet_velocity(t) / eps_f;
                 m.ustar[d][fr] = un;
                 m.dcoef[d][fr] = 0;
+                m.relax[d][fr] = 1;
                 return;
             }
             const double uf = U[L.at(f)];
@@ -650,6 +780,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
             const double a = er_f + dt * Ks;
             m.ustar[d][fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * g[d] - Fs);
             m.dcoef[d][fr] = dt * eps_f / a;
+            m.relax[d][fr] = er_f / a;
         };
         // Interior faces (0 < f_d < n_d): the same arithmetic in the same order as `general`,
         // with the neighbours as fixed strides from indices that advance by one along a row, so
@@ -678,6 +809,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
         double* __restrict ERF = m.erf[d].data();
         double* __restrict UST = m.ustar[d].data();
         double* __restrict DC = m.dcoef[d].data();
+        double* __restrict RLX = m.relax[d].data();
         const double hd = h[d], gd = g[d];
         auto fast = [&](std::size_t fr, std::size_t iU, std::size_t iC, std::size_t rc, std::size_t iE1,
                         std::size_t iE2, double wb, double wa) {
@@ -736,6 +868,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
             const double a = er_f + dt * Ks;
             UST[fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * gd - Fs);
             DC[fr] = dt * eps_f / a;
+            RLX[fr] = er_f / a;
         };
         // Owner computes: each face writes only its own ustar, dcoef, erf. One task per few rows.
         const std::size_t rows = std::size_t(L.N[1]) * std::size_t(L.N[2]);
@@ -832,8 +965,8 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
             auto fail = [&](const char* what) {
                 throw PhysicsError(step_index, "gas_step", "pressure",
                                    std::string("pressure solve ") + what + " after " + std::to_string(iters) +
-                                       " iterations, relative residual " + std::to_string(err) +
-                                       " (tolerance " + std::to_string(rel) + ", cells " + std::to_string(nc) + ")");
+                                       " iterations, relative residual " + num(err) +
+                                       " (tolerance " + num(rel) + ", cells " + std::to_string(nc) + ")");
             };
             std::copy(s.guess, s.guess + nc, m.x.begin());
             iters = m.A.solve(m.b.data(), m.x.data(), rel, par.max_iterations, par.ic_preconditioner, err);
@@ -859,8 +992,10 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     // 3. Correct the face velocities, publish fluxes, then the conservative cell state.
     auto correct = [&]<int d>() {
         const Lattice& L = m.fl[d];
+        const double c_per_u = dt / h[d]; // Courant number per m/s
         parallel_for_blocks(std::size_t(L.N[2]), [&](std::size_t kb, std::size_t kend) {
-        for (int k = int(kb); k < int(kend); ++k)
+        for (int k = int(kb); k < int(kend); ++k) {
+            double worst = 0; // largest |u| dt / h in the plane; NaN sticks once seen
             for (int j = 0; j < L.N[1]; ++j)
                 for (int i = 0; i < L.N[0]; ++i) {
                     const std::array<int, 3> f{i, j, k};
@@ -877,7 +1012,15 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     }
                     s.u[d][fr] = u;
                     s.flux[d][fr] = m.erf[d][fr] * u * area[d];
+                    // The Courant number of the convection this step did (u^n, with this step's
+                    // drag), plus 0 for a finite new u, NaN for a non-finite one.
+                    const double cf = effective_courant(std::abs(m.up[d][L.at(f)]) * c_per_u,
+                                                        m.relax[d][fr]) + (u - u);
+                    if (cf > worst || std::isnan(cf))
+                        worst = cf;
                 }
+            m.plane_courant[d][std::size_t(k)] = worst;
+        }
         }, 1);
     };
     correct.template operator()<0>();
@@ -886,6 +1029,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     parallel_for_blocks(std::size_t(n[2]), [&](std::size_t kb, std::size_t kend) {
     for (int k = int(kb); k < int(kend); ++k) {
         double worst = 0;
+        std::size_t bad = 0;
         for (int j = 0; j < n[1]; ++j)
             for (int i = 0; i < n[0]; ++i) {
                 const std::array<int, 3> ci{i, j, k};
@@ -902,11 +1046,15 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 s.p[c] = s.rho[c] * RT / s.molar_mass[c];
                 const double r = (s.mass[c] - s.mass_old[c]) * V / dt + out;
                 worst = std::max(worst, std::abs(r) / (s.mass[c] * V / dt));
+                // Positive and finite (false for NaN): the health check's cell part.
+                bad += !(s.p[c] > 0 && s.p[c] <= max_finite && s.rho[c] > 0 && s.rho[c] <= max_finite);
             }
         m.plane_sum[std::size_t(k)] = worst;
+        m.plane_bad[std::size_t(k)] = bad;
     }
     }, 1);
     stats.max_continuity_residual = *std::max_element(m.plane_sum.begin(), m.plane_sum.end());
+    health_check(m.plane_courant, m.relax, m.fl, m.up, m.plane_bad, grid, par, dt, step_index, s, stats);
 }
 
 void setup_gas(World& w, const Grid& grid, double p0, double molar_mass, double mu) {

@@ -33,6 +33,20 @@
 //    relative to the cell mass rate V M/dt).
 // Boundary conditions per patch (components/gas_boundary.hpp) through two ghost layers.
 //
+// Health check after every step (STYLE.md §10), fused into the velocity correction and the cell
+// update (one compare per face and per cell, per-plane maxima reduced in plane order, so it is
+// deterministic): every u finite, and the face Courant number |u| dt / h of the velocity the step
+// convected (u^n; relaxed by this step's implicit drag: C_e = 1/2 + f (C - 1/2), f = eps rho /
+// (eps rho + dt K), so the pair is consistent even at a run's first step, whose drag is still
+// zero) at most GasParams::max_courant
+// (default 1: the limiter is first-order upwind at extrema, unstable past 1; TVD is guaranteed up
+// to 1/2), every P and rho finite and positive. A violation throws
+// PhysicsError(step, "gas_step", "u_x" | "u_y" | "u_z" | "pressure" | "rho_g") naming the face or
+// cell (i, j, k), the value, the Courant number and the limit, before a checkpoint can be written
+// from the state (a run past the limit publishes at most one state convected within it) (which the run loop then discards, keeping the last good checkpoint). Without it
+// a run at Courant 1.1 stayed "bounded" for ~140 steps, then published |u| of 400 m/s and
+// negative pressures for ~8 steps before the pressure solve finally failed on NaN.
+//
 // Where the time goes (Geldart-B grid 150x40x5, packed bed, bench/README.md): the momentum
 // predictor was ~1300 instructions per face with every index decoded per face; interior faces now
 // run a row loop with fixed strides (same arithmetic, bit-identical), boundary faces keep the
@@ -76,7 +90,9 @@ public:
     GasSolver(GasSolver&&) noexcept;
     GasSolver& operator=(GasSolver&&) noexcept;
 
-    // Advances the gas by dt from time t. Throws PhysicsError when the pressure solve fails.
+    // Advances the gas by dt from time t. Throws PhysicsError when the pressure solve fails or the
+    // health check (above) finds a non-finite or non-positive state or a Courant number past
+    // par.max_courant; stats.max_courant is the step's largest face Courant number.
     void step(const Grid& grid, const GasBoundary& bc, const GasParams& par,
               const std::array<double, 3>& g, double t, double dt, std::int64_t step_index,
               GasState& s, PressureSolverStats& stats);

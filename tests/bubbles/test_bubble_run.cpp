@@ -133,7 +133,7 @@ TEST_CASE("report of a small real run: pictures, plots and the tracer budget") {
     REQUIRE(b.found);
     CHECK(b.injected > 0);
     CHECK(std::abs(b.relative) < 1e-10);
-    CHECK(b.t_last == doctest::Approx(0.013).epsilon(1e-9));
+    CHECK(b.t_last == doctest::Approx(0.013).scale(0).epsilon(1e-9));
 
     // A picture at a time with a bubble.
     const auto rec = bubbles::read_bubble_csvs(r.straight.string());

@@ -11,10 +11,10 @@ TEST_CASE("Davidson-Harrison 2-D: the SPEC check value") {
     // K = 1250 (3.756e-3 + 1.8135e-2) = 27.36 1/s (SPEC rounds to 27.4).
     MassTransferInputs in{3.2e-3, 1.65e-5, 5.9e-3};
     const auto k = davidson_harrison_1963_2d(in);
-    CHECK(k.total == doctest::Approx(27.36).epsilon(5e-4)); // 4 hand digits
-    CHECK(k.total == doctest::Approx(27.4).epsilon(2e-3));  // SPEC's 3 digits
+    CHECK(k.total == doctest::Approx(27.36).scale(0).epsilon(5e-4)); // 4 hand digits
+    CHECK(k.total == doctest::Approx(27.4).scale(0).epsilon(2e-3));  // SPEC's 3 digits
     CHECK(k.convective == doctest::Approx(4.695).epsilon(5e-4));
-    CHECK(k.diffusive == doctest::Approx(22.67).epsilon(5e-4));
+    CHECK(k.diffusive == doctest::Approx(22.67).scale(0).epsilon(5e-4));
 }
 
 TEST_CASE("Davidson-Harrison 3-D, Kunii-Levenspiel and Chiba-Kobayashi") {
@@ -26,12 +26,12 @@ TEST_CASE("Davidson-Harrison 3-D, Kunii-Levenspiel and Chiba-Kobayashi") {
     //   C-K 2-D = 4.52/0.8 * 1.4071 = 7.950; 3-D = 6.78/0.8 * 1.4071 = 11.93
     MassTransferInputs in{1e-2, 1.65e-5, 0.22, 0.3, 0.4, 0.2};
     const auto dh = davidson_harrison_1963_3d(in);
-    CHECK(dh.convective == doctest::Approx(99.0).epsilon(1e-12));
-    CHECK(dh.diffusive == doctest::Approx(13.30).epsilon(5e-4));
+    CHECK(dh.convective == doctest::Approx(99.0).scale(0).epsilon(1e-12));
+    CHECK(dh.diffusive == doctest::Approx(13.30).scale(0).epsilon(5e-4));
     const auto kl = kunii_levenspiel_1991(in);
-    CHECK(kl.k_bc == doctest::Approx(112.3).epsilon(5e-4));
+    CHECK(kl.k_bc == doctest::Approx(112.3).scale(0).epsilon(5e-4));
     CHECK(kl.k_ce == doctest::Approx(9.526).epsilon(5e-4));
     CHECK(kl.k_be == doctest::Approx(8.781).epsilon(5e-4));
     CHECK(chiba_kobayashi_1970(in, chiba_kobayashi_c_2d) == doctest::Approx(7.950).epsilon(5e-4));
-    CHECK(chiba_kobayashi_1970(in, chiba_kobayashi_c_3d) == doctest::Approx(11.93).epsilon(5e-4));
+    CHECK(chiba_kobayashi_1970(in, chiba_kobayashi_c_3d) == doctest::Approx(11.93).scale(0).epsilon(5e-4));
 }

@@ -136,18 +136,18 @@ TEST_CASE("freeboard excluded; C_b, C_e and clouds are gas-volume weighted") {
                 ++ring;
             }
     const auto L = label_bubbles(b, LabelOptions{});
-    CHECK(L.summary.bed_height == doctest::Approx(30e-3).epsilon(1e-12));
+    CHECK(L.summary.bed_height == doctest::Approx(30e-3).scale(0).epsilon(1e-12));
     REQUIRE(L.bubbles.size() == 1);
     const auto& bb = L.bubbles[0];
     CHECK(bb.cells == n);
-    CHECK(bb.c_b == doctest::Approx(0.04).epsilon(1e-12));
+    CHECK(bb.c_b == doctest::Approx(0.04).scale(0).epsilon(1e-12));
     CHECK(bb.c_b_std == doctest::Approx(0.0).epsilon(1e-12));
-    CHECK(bb.content == doctest::Approx(1000 * 0.04 * n * h * h * h).epsilon(1e-12));
+    CHECK(bb.content == doctest::Approx(1000 * 0.04 * n * h * h * h).scale(0).epsilon(1e-12));
     CHECK(bb.cloud_cells[1] == ring);
-    CHECK(bb.c_cloud[1] == doctest::Approx(0.03).epsilon(1e-12));
+    CHECK(bb.c_cloud[1] == doctest::Approx(0.03).scale(0).epsilon(1e-12));
     CHECK(bb.cloud_cells[0] == 2 * ring);
-    CHECK(bb.c_cloud[0] == doctest::Approx(0.028).epsilon(1e-12)); // equal eps: plain mean
+    CHECK(bb.c_cloud[0] == doctest::Approx(0.028).scale(0).epsilon(1e-12)); // equal eps: plain mean
     // Bulk emulsion: all non-bubble bed cells (eps 0.4 each), mean of C.
     const int emulsion = 20 * 30 - n;
-    CHECK(L.summary.c_e == doctest::Approx((ring * 0.03 + ring * 0.026) / emulsion).epsilon(1e-12));
+    CHECK(L.summary.c_e == doctest::Approx((ring * 0.03 + ring * 0.026) / emulsion).scale(0).epsilon(1e-12));
 }

@@ -63,9 +63,9 @@ TEST_CASE("3-D sphere: volume-equivalent D_b and centroid to the grid's resoluti
         const auto& bb = L.bubbles[0];
         // Exact bookkeeping: the painted cells, their volume, and the 3-D diameter formula.
         CHECK(bb.cells == n);
-        CHECK(bb.volume == doctest::Approx(n * h * h * h).epsilon(1e-12));
+        CHECK(bb.volume == doctest::Approx(n * h * h * h).scale(0).epsilon(1e-12));
         CHECK(bb.area == 0.0);
-        CHECK(bb.d_b == doctest::Approx(std::cbrt(6 * bb.volume / pi)).epsilon(1e-12));
+        CHECK(bb.d_b == doctest::Approx(std::cbrt(6 * bb.volume / pi)).scale(0).epsilon(1e-12));
         CHECK(std::abs(bb.d_b - 2 * R) <= 2 * delta);
         // Centroid: on a cell corner or a cell centre in each axis the digitised set is mirror
         // symmetric about the sphere's centre, so the centroid is exact to round-off. At a general
@@ -108,7 +108,7 @@ TEST_CASE("3-D ellipsoid: D_b = 2 (abc)^(1/3) to the Steiner bound; translation 
     const auto L2 = label_bubbles(gather(grid_of(24, 20, 30), b2, SliceMode::full_3d), LabelOptions{});
     REQUIRE(L2.bubbles.size() == 1);
     CHECK(L2.bubbles[0].cells == e.cells);
-    CHECK(L2.bubbles[0].z == doctest::Approx(e.z + h).epsilon(1e-12));
+    CHECK(L2.bubbles[0].z == doctest::Approx(e.z + h).scale(0).epsilon(1e-12));
     MESSAGE("3-D ellipsoid: D_b = " << e.d_b << " vs " << 2 * std::cbrt(a * bb_ * c) << " (tol " << tol
                                     << "), aspect " << e.aspect_moments);
 }
@@ -194,16 +194,16 @@ TEST_CASE("3-D: C_b, its spatial standard deviation, C_e and the bed surface") {
         b.conc[b.index(cells[q][0], cells[q][1], cells[q][2])] = conc[q];
     }
     const auto L = label_bubbles(b, LabelOptions{});
-    CHECK(L.summary.bed_height == doctest::Approx(10e-3).epsilon(1e-12));
+    CHECK(L.summary.bed_height == doctest::Approx(10e-3).scale(0).epsilon(1e-12));
     REQUIRE(L.bubbles.size() == 1);
     const auto& bb = L.bubbles[0];
     CHECK(bb.cells == 4);
-    CHECK(bb.gas_volume == doctest::Approx(3.8 * h * h * h).epsilon(1e-12));
-    CHECK(bb.c_b == doctest::Approx(0.0247368).epsilon(1e-5));
-    CHECK(bb.c_b_std == doctest::Approx(0.0111772).epsilon(1e-5));
-    CHECK(bb.content == doctest::Approx(1000 * 0.094 * h * h * h).epsilon(1e-12));
+    CHECK(bb.gas_volume == doctest::Approx(3.8 * h * h * h).scale(0).epsilon(1e-12));
+    CHECK(bb.c_b == doctest::Approx(0.0247368).scale(0).epsilon(1e-5));
+    CHECK(bb.c_b_std == doctest::Approx(0.0111772).scale(0).epsilon(1e-5));
+    CHECK(bb.content == doctest::Approx(1000 * 0.094 * h * h * h).scale(0).epsilon(1e-12));
     // Emulsion: every other bed cell, all at eps 0.4 and C = 0.002.
-    CHECK(L.summary.c_e == doctest::Approx(0.002).epsilon(1e-12));
+    CHECK(L.summary.c_e == doctest::Approx(0.002).scale(0).epsilon(1e-12));
     // Cloud: the emulsion face-neighbours of the bubble are at 0.002 < 62.5 % of C_b: empty.
     CHECK(bb.cloud_cells[0] == 0);
     CHECK(std::isnan(bb.c_cloud[0]));
@@ -234,26 +234,26 @@ TEST_CASE("depth average: a cylinder through the whole depth is the planar disc"
     const fb::Grid g = grid_of(nx, ny, nz);
     const CellBlock avg = gather(g, b3, SliceMode::depth_average);
     REQUIRE(avg.planar());
-    CHECK(avg.h[1] == doctest::Approx(ny * h).epsilon(1e-12));
+    CHECK(avg.h[1] == doctest::Approx(ny * h).scale(0).epsilon(1e-12));
     const auto L = label_bubbles(avg, LabelOptions{});
     const auto D = label_bubbles(disc, LabelOptions{});
     REQUIRE(L.bubbles.size() == 1);
     REQUIRE(D.bubbles.size() == 1);
     const auto& bb = L.bubbles[0];
     CHECK(bb.cells == n);
-    CHECK(bb.area == doctest::Approx(n * h * h).epsilon(1e-12));
-    CHECK(bb.d_b == doctest::Approx(D.bubbles[0].d_b).epsilon(1e-12));
-    CHECK(bb.volume == doctest::Approx(n * h * h * ny * h).epsilon(1e-12));
+    CHECK(bb.area == doctest::Approx(n * h * h).scale(0).epsilon(1e-12));
+    CHECK(bb.d_b == doctest::Approx(D.bubbles[0].d_b).scale(0).epsilon(1e-12));
+    CHECK(bb.volume == doctest::Approx(n * h * h * ny * h).scale(0).epsilon(1e-12));
     CHECK(std::abs(bb.x - xc) <= 1e-12);
     CHECK(std::abs(bb.z - zc) <= 1e-12);
-    CHECK(bb.y == doctest::Approx(ny * h / 2).epsilon(1e-12)); // the middle of the depth
-    CHECK(bb.c_b == doctest::Approx(0.05).epsilon(1e-12));
-    CHECK(bb.content == doctest::Approx(content3).epsilon(1e-12));
+    CHECK(bb.y == doctest::Approx(ny * h / 2).scale(0).epsilon(1e-12)); // the middle of the depth
+    CHECK(bb.c_b == doctest::Approx(0.05).scale(0).epsilon(1e-12));
+    CHECK(bb.content == doctest::Approx(content3).scale(0).epsilon(1e-12));
     // The 3-D analysis of the same field sees a cylinder of n ny cells.
     const auto L3 = label_bubbles(gather(g, b3, SliceMode::full_3d), LabelOptions{});
     REQUIRE(L3.bubbles.size() == 1);
     CHECK(L3.bubbles[0].cells == n * ny);
-    CHECK(L3.bubbles[0].content == doctest::Approx(content3).epsilon(1e-12));
+    CHECK(L3.bubbles[0].content == doctest::Approx(content3).scale(0).epsilon(1e-12));
 }
 
 TEST_CASE("depth average of a void through part of the depth; the centre slice picks j = ny/2") {
@@ -280,18 +280,18 @@ TEST_CASE("depth average of a void through part of the depth; the centre slice p
     const auto L = label_bubbles(avg, o);
     REQUIRE(L.bubbles.size() == 1);
     CHECK(L.bubbles[0].cells == n);
-    CHECK(L.bubbles[0].gas_volume == doctest::Approx(0.7 * n * h * h * ny * h).epsilon(1e-12));
-    CHECK(L.bubbles[0].c_b == doctest::Approx(0.08 / 2.8).epsilon(1e-12));
-    CHECK(L.bubbles[0].content == doctest::Approx(1000 * 0.04 * 2 * n * h * h * h).epsilon(1e-12));
+    CHECK(L.bubbles[0].gas_volume == doctest::Approx(0.7 * n * h * h * ny * h).scale(0).epsilon(1e-12));
+    CHECK(L.bubbles[0].c_b == doctest::Approx(0.08 / 2.8).scale(0).epsilon(1e-12));
+    CHECK(L.bubbles[0].content == doctest::Approx(1000 * 0.04 * 2 * n * h * h * h).scale(0).epsilon(1e-12));
 
     CHECK(label_bubbles(gather(g, b3, SliceMode::centre_slice), LabelOptions{}).bubbles.empty());
     for (int k = 8; k < 12; ++k)
         for (int i = 8; i < 12; ++i)
             b3.eps[b3.index(i, ny / 2, k)] = 1.0;
     const CellBlock slice = gather(g, b3, SliceMode::centre_slice);
-    CHECK(slice.lo[1] == doctest::Approx(ny / 2 * h).epsilon(1e-12));
+    CHECK(slice.lo[1] == doctest::Approx(ny / 2 * h).scale(0).epsilon(1e-12));
     const auto S = label_bubbles(slice, LabelOptions{});
     REQUIRE(S.bubbles.size() == 1);
     CHECK(S.bubbles[0].cells == n);
-    CHECK(S.bubbles[0].d_b == doctest::Approx(std::sqrt(4 * n * h * h / pi)).epsilon(1e-12));
+    CHECK(S.bubbles[0].d_b == doctest::Approx(std::sqrt(4 * n * h * h / pi)).scale(0).epsilon(1e-12));
 }

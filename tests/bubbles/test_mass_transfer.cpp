@@ -58,7 +58,7 @@ TEST_CASE("integral K_be of a growing bubble with C_e = 0") {
     CHECK(w.ended_by == "track end");
     const auto f = integral_fit(s, w);
     MESSAGE("integral K_be = " << f.k_be << " (exact " << K << "), R2 = " << f.r2);
-    CHECK(f.k_be == doctest::Approx(K).epsilon(1e-9));
+    CHECK(f.k_be == doctest::Approx(K).scale(0).epsilon(1e-9));
     CHECK(f.r2 == doctest::Approx(1.0).epsilon(1e-12));
     CHECK(std::abs(f.k_be / K - 1) < 0.01);
 }
@@ -84,7 +84,7 @@ TEST_CASE("local K_be against the bulk emulsion, and the split of d(C_b V_b)/dt"
         const double aC = s.c_b[j + 1] - s.c_b[j], bC = s.c_b[j - 1] - s.c_b[j];
         const double aV = s.gas_volume[j + 1] - s.gas_volume[j], bV = s.gas_volume[j - 1] - s.gas_volume[j];
         const double r = 1000 * (aC * aV - bC * bV) / (s.t[j + 1] - s.t[j - 1]);
-        CHECK(L.v_dc_dt[i] + L.c_dv_dt[i] + r == doctest::Approx(L.dn_dt[i]).epsilon(1e-9));
+        CHECK(L.v_dc_dt[i] + L.c_dv_dt[i] + r == doctest::Approx(L.dn_dt[i]).scale(0).epsilon(1e-9));
     }
     // The bubble grows, so the volume part is positive and the concentration part negative.
     CHECK(L.c_dv_dt[5] > 0);
@@ -147,7 +147,7 @@ TEST_CASE("local K_be against a cloud: the driving force is C_b - C_cloud") {
     // Constant volume: all of d(C_b V_b)/dt is the concentration part.
     for (std::size_t i = 0; i < L.t.size(); ++i) {
         CHECK(L.c_dv_dt[i] == 0.0);
-        CHECK(L.v_dc_dt[i] == doctest::Approx(L.dn_dt[i]).epsilon(1e-12));
+        CHECK(L.v_dc_dt[i] == doctest::Approx(L.dn_dt[i]).scale(0).epsilon(1e-12));
     }
     MESSAGE("cloud K_be " << L.mean_cloud[1] << " (exact " << K << "), bulk " << L.mean_bulk
                           << " (exact " << k << ")");

@@ -87,12 +87,12 @@ TEST_CASE("tracer budget: initial + injected = inside + out, from series.csv") {
     CHECK(sp[0] == "CO2");
     const auto b = cli::tracer_budget((dir / "series.csv").string(), "CO2");
     REQUIRE(b.found);
-    CHECK(b.initial == doctest::Approx(1e-9).epsilon(1e-12));
-    CHECK(b.injected == doctest::Approx(5e-9).epsilon(1e-12));
-    CHECK(b.inside == doctest::Approx(3.9e-9).epsilon(1e-12));
-    CHECK(b.out == doctest::Approx(2e-9).epsilon(1e-12));
-    CHECK(b.residual == doctest::Approx(1e-10).epsilon(1e-9));
-    CHECK(b.relative == doctest::Approx(1.0 / 60).epsilon(1e-9));
+    CHECK(b.initial == doctest::Approx(1e-9).scale(0).epsilon(1e-12));
+    CHECK(b.injected == doctest::Approx(5e-9).scale(0).epsilon(1e-12));
+    CHECK(b.inside == doctest::Approx(3.9e-9).scale(0).epsilon(1e-12));
+    CHECK(b.out == doctest::Approx(2e-9).scale(0).epsilon(1e-12));
+    CHECK(b.residual == doctest::Approx(1e-10).scale(0).epsilon(1e-9));
+    CHECK(b.relative == doctest::Approx(1.0 / 60).scale(0).epsilon(1e-9));
     CHECK(b.t_last == 0.002);
     const auto rep = cli::write_report(dir.string());
     CHECK(rep.budgets == 1);

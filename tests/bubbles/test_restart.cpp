@@ -162,7 +162,7 @@ TEST_CASE("snapshots at chosen times") {
         an.analyse(output(n), n * dt, r, st);
     REQUIRE(r.snapshots.size() == 2);
     CHECK(r.snapshots[0].time == 0.0);
-    CHECK(r.snapshots[1].time == doctest::Approx(6e-3)); // 5 and 5.5 ms -> the output at 6 ms
+    CHECK(r.snapshots[1].time == doctest::Approx(6e-3).scale(0)); // 5 and 5.5 ms -> the output at 6 ms
 }
 
 TEST_CASE("snapshots wait for the tracer") {
@@ -180,8 +180,8 @@ TEST_CASE("snapshots wait for the tracer") {
         an.analyse(b, n * dt, r, st);
     }
     REQUIRE(r.snapshots.size() == 2); // outputs 4 and 7
-    CHECK(r.snapshots[0].time == doctest::Approx(4 * dt));
-    CHECK(r.snapshots[1].time == doctest::Approx(7 * dt));
+    CHECK(r.snapshots[0].time == doctest::Approx(4 * dt).scale(0));
+    CHECK(r.snapshots[1].time == doctest::Approx(7 * dt).scale(0));
     CHECK(st.calls == 10);
     CHECK(st.snapshot_calls == 6);
 }

@@ -76,9 +76,9 @@ TEST_CASE("system: analyses every interval, concentration from rho y / M") {
     const auto r = simulate(1);
     CHECK(r.steps.size() == 2 * 30);
     const auto& b = r.records.front();
-    CHECK(b.time == doctest::Approx(2e-3).epsilon(1e-12));
-    CHECK(b.c_b == doctest::Approx(1.2 * 0.9 * std::exp(-20.0 * 2e-3) / M_co2 / 1000).epsilon(1e-12));
-    CHECK(r.steps.front().bed_height == doctest::Approx(48e-3).epsilon(1e-12));
+    CHECK(b.time == doctest::Approx(2e-3).scale(0).epsilon(1e-12));
+    CHECK(b.c_b == doctest::Approx(1.2 * 0.9 * std::exp(-20.0 * 2e-3) / M_co2 / 1000).scale(0).epsilon(1e-12));
+    CHECK(r.steps.front().bed_height == doctest::Approx(48e-3).scale(0).epsilon(1e-12));
     CHECK(b.attached);
     CHECK(r.snapshots.size() == 30);
 }

@@ -89,7 +89,7 @@ TEST_CASE("binary head-on and wall impacts recover e_n and t_c for both paramete
                                          std::log(s.m.e_n) * std::log(s.m.e_n));
             CHECK(t_c == doctest::Approx(std::numbers::pi /
                                          std::sqrt(s.m.k_n / m_ab - std::pow(eta / (2 * m_ab), 2)))
-                             .epsilon(1e-12));
+                             .scale(0).epsilon(1e-12));
             const double dt = t_c / 200; // O(1/200) = 0.5 % error budget, inside the 1 % asked
             const Impact im = wall ? wall_impact(s.m, s.d, s.rho, dt)
                                    : binary_head_on(s.m, s.d, s.rho, dt);
@@ -156,8 +156,8 @@ TEST_CASE("oblique wall impact: rebound tangential velocity and spin, sticking a
         const double j_t = -m.mu_f * j_n;
         MESSAGE("v_x " << v[0] << " vs " << v_t + j_t / mass << ", w_y " << om[1] << " vs "
                     << -r_p * j_t / inertia);
-        CHECK((v[0] - v_t) == doctest::Approx(j_t / mass).epsilon(0.01));
-        CHECK(om[1] == doctest::Approx(-r_p * j_t / inertia).epsilon(0.01));
+        CHECK((v[0] - v_t) == doctest::Approx(j_t / mass).scale(0).epsilon(0.01));
+        CHECK(om[1] == doctest::Approx(-r_p * j_t / inertia).scale(0).epsilon(0.01));
     }
 }
 
@@ -188,9 +188,9 @@ TEST_CASE("a sphere released sliding on a plane rolls without slip at t = 2 v0 /
                    << 5.0 / 7.0 * v0);
     // Tolerance: the switch is resolved to one step (1e-6 s = 0.01 %) and the spring's response
     // time pi/Omega_t ~ 2e-5 s (0.2 %): 0.5 %.
-    CHECK(t_roll == doctest::Approx(t_expected).epsilon(0.005));
+    CHECK(t_roll == doctest::Approx(t_expected).scale(0).epsilon(0.005));
     // Rolling speed 5/7 v0 (angular momentum about the contact point is conserved).
-    CHECK(r.v(0)[0] == doctest::Approx(5.0 / 7.0 * v0).epsilon(0.005));
+    CHECK(r.v(0)[0] == doctest::Approx(5.0 / 7.0 * v0).scale(0).epsilon(0.005));
     CHECK(r.v(0)[0] - r_p * r.om(0)[1] == doctest::Approx(0).epsilon(1e-3 * v0));
 }
 
@@ -211,14 +211,14 @@ TEST_CASE("static column: overlaps equal the accumulated load j m g / k_n") {
     const double w = sphere_mass(d, rho) * g;
     // Floor contact carries n weights, the contact between i and i+1 carries n - 1 - i.
     const double floor_overlap = 0.5 * d - r.x(0)[2];
-    CHECK(floor_overlap == doctest::Approx(n * w / m.k_n).epsilon(1e-6));
+    CHECK(floor_overlap == doctest::Approx(n * w / m.k_n).scale(0).epsilon(1e-6));
     for (int i = 0; i + 1 < n; ++i) {
         const double overlap = d - (r.x(static_cast<std::size_t>(i + 1))[2] - r.x(static_cast<std::size_t>(i))[2]);
         const double expected = (n - 1 - i) * w / m.k_n;
         MESSAGE("contact " << i << ": " << overlap << " vs " << expected);
         // Tolerance: damped residual motion after 0.04 s (e^-300) is nil; round-off of positions
         // ~1e-19 m against overlaps ~5e-10 m: 1e-6 relative.
-        CHECK(overlap == doctest::Approx(expected).epsilon(1e-6));
+        CHECK(overlap == doctest::Approx(expected).scale(0).epsilon(1e-6));
     }
 }
 

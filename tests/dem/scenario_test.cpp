@@ -71,7 +71,7 @@ TEST_CASE("bed_stats of a cubic lattice") {
         x(i, 2) = 2.5e-4 + 5e-4 * double(i / 100);
     }
     const BedStats b = bed_stats(w);
-    CHECK(b.height == doctest::Approx(1.5e-3).epsilon(1e-12));
+    CHECK(b.height == doctest::Approx(1.5e-3).scale(0).epsilon(1e-12));
     CHECK(b.porosity == doctest::Approx(1 - std::numbers::pi / 6).epsilon(1e-12));
 }
 
@@ -110,7 +110,7 @@ TEST_CASE("settle-bed starts from a LAMMPS data file exactly") {
     CHECK(v(1, 2) == 0.3);
     CHECK(om(1, 0) == 1.0);
     CHECK(om(2, 2) == 5.0);
-    CHECK(m[1] == doctest::Approx(2000 * std::numbers::pi / 6 * 4.5e-4 * 4.5e-4 * 4.5e-4).epsilon(1e-15));
+    CHECK(m[1] == doctest::Approx(2000 * std::numbers::pi / 6 * 4.5e-4 * 4.5e-4 * 4.5e-4).scale(0).epsilon(1e-15));
     const auto& dom = w.get<Domain>();
     CHECK(dom.hi[0] == 0.004);
     CHECK(dom.hi[1] == 0.003);

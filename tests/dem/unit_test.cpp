@@ -110,7 +110,7 @@ TEST_CASE("a particle step above t_c / 10 is refused with a ConfigError giving b
     const double m_min = sphere_mass(4e-4, 2525);
     const double t_c = dem::check_particle_step(t, m_min, 1e-6, "run.dt");
     // Binary contact of two 400 um spheres: pi sqrt(m_ab / k_n) (1 + O(zeta^2)) = 1.092e-5 s.
-    CHECK(t_c == doctest::Approx(std::numbers::pi * std::sqrt(0.5 * m_min / 3500)).epsilon(1e-4));
+    CHECK(t_c == doctest::Approx(std::numbers::pi * std::sqrt(0.5 * m_min / 3500)).scale(0).epsilon(1e-4));
     try {
         (void)dem::check_particle_step(t, m_min, 2e-6, "run.dt");
         FAIL("no error");

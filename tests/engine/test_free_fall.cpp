@@ -31,7 +31,7 @@ TEST_CASE("free fall matches the analytical parabola to round-off") {
     for (int s = 0; s < steps; ++s)
         sim->step();
     const double t = sim->time();
-    CHECK(t == doctest::Approx(0.1).epsilon(1e-15));
+    CHECK(t == doctest::Approx(0.1).scale(0).epsilon(1e-15));
     const auto g = w.get<Gravity>().g;
     double err_x = 0, err_v = 0;
     for (std::size_t i = 0; i < n; ++i)

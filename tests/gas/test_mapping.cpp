@@ -60,7 +60,7 @@ TEST_CASE("porosity mapping conserves solid volume, walls and corners included")
     }
     for (double d : b.d)
         ref += vol(d);
-    CHECK(solid == doctest::Approx(ref).epsilon(1e-12));
+    CHECK(solid == doctest::Approx(ref).scale(0).epsilon(1e-12));
 }
 
 // Why: a particle crossing a cell face must not make eps jump. The trilinear weights are
@@ -113,7 +113,7 @@ TEST_CASE("clamp keeps eps >= eps_min and conserves volume") {
         CHECK(e <= 1.0);
         solid += (1 - e) * g.volume();
     }
-    CHECK(solid == doctest::Approx(40 * vol(8e-4)).epsilon(1e-12));
+    CHECK(solid == doctest::Approx(40 * vol(8e-4)).scale(0).epsilon(1e-12));
     lim.max_sweeps = 1;
     CHECK_FALSE(coupling::map_particles_to_cells(g, b.in(), o.out(), lim));
 }

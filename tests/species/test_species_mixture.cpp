@@ -226,7 +226,7 @@ TEST_CASE("species table extended from TOML") {
     const auto set = make_species_set(cfg);
     std::filesystem::remove(path);
     CHECK(set.molar_mass[1] == 2.01588e-3);
-    CHECK(set.viscosity[1] == doctest::Approx(8.8e-6).epsilon(1e-15));
+    CHECK(set.viscosity[1] == doctest::Approx(8.8e-6).scale(0).epsilon(1e-15));
     CHECK(set.diffusivity[1] == 7.8e-5);
     CHECK(make_species_set({}).diffusivity[1] == 1.65e-5); // SPEC value for CO2-N2
 }

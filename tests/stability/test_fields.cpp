@@ -30,6 +30,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <numbers>
+#include <string>
 #include <vector>
 
 using namespace fb;
@@ -273,16 +274,19 @@ TEST_CASE("particles exactly on cell faces, edges, corners and the domain bounda
 // switched on at t = 0 into gas at rest (a jump from 0 to 6 m/s in one step), with U_mf = 0.22
 // m/s through the rest of the bottom, and off again after 2 ms. The published gas state is
 // exactly conservative (CellMass = CellMassOld - dt/V sum F), so initial + in - out = now to
-// round-off (1e-13 of the mass: 300 steps of ~1e2 additions). Nothing may turn NaN, eps stays in
+// round-off (1e-13 of the mass: 600 steps of ~1e2 additions). Nothing may turn NaN, eps stays in
 // (0, 1]. The impulsive start drives a short compressible transient: ~120 m/s for ~0.1 ms at the
 // top of the loosely packed wall column (x = 7.8-8 mm, where the FCC block ends), 5x the
 // interstitial jet speed of 23 m/s. It is the model's answer, not an instability: its peak
-// changes by < 10 % when dt is halved (measured 117.4 -> 121.7 m/s), where a numerical
-// instability would grow; that is what is asserted.
+// changes by < 10 % when dt is halved (measured 121.7 -> 124.6 m/s), where a numerical
+// instability would grow; that is what is asserted. Run at dt = 5e-6 s (peak face Courant number
+// 0.58): the earlier dt = 1e-5 s put that transient at the gas step's Courant limit (step 4:
+// 100.8 m/s convected above the bed, where the drag hardly relaxes it, C_e = 1.003), which the gas
+// step's health check stops; the peak is asserted below the limit too.
 TEST_CASE("6 m/s jet switched on at once into a frozen densest-packed bed") {
     struct Result {
         bool bounded = true;
-        double balance = 0, u_peak = 0;
+        double balance = 0, u_peak = 0, c_peak = 0;
         stability::Bounds last;
     };
     auto run = [](double dt, int steps) {
@@ -313,28 +317,35 @@ TEST_CASE("6 m/s jet switched on at once into a frozen densest-packed bed") {
             const auto b = stability::bounds(*w);
             r.bounded = r.bounded && stability::is_bounded(b);
             r.u_peak = std::max(r.u_peak, b.u_max);
+            r.c_peak = std::max(r.c_peak, w->get<gas::PressureSolverStats>().max_courant);
         });
         r.last = stability::bounds(*w);
         return r;
     };
-    const Result full = run(1e-5, 300);
+    const Result full = run(5e-6, 600);
     MESSAGE("jet into FCC bed after 3 ms (on 2 ms, off 1 ms): " << full.last.str()
             << "; gas mass balance " << full.balance << ", peak |u| " << full.u_peak << " m/s");
     CHECK(full.bounded);
     CHECK(full.balance < 1e-13);
-    const Result half = run(5e-6, 40); // the transient's first 0.2 ms at dt / 2
-    MESSAGE("peak |u| of the start-up transient: " << full.u_peak << " m/s (dt = 1e-5 s), "
-            << half.u_peak << " m/s (dt = 5e-6 s)");
+    const Result half = run(2.5e-6, 80); // the transient's first 0.2 ms at dt / 2
+    MESSAGE("peak |u| of the start-up transient: " << full.u_peak << " m/s (dt = 5e-6 s), "
+            << half.u_peak << " m/s (dt = 2.5e-6 s); peak face Courant numbers " << full.c_peak
+            << ", " << half.c_peak);
     CHECK(half.bounded);
     CHECK(std::abs(full.u_peak / half.u_peak - 1) < 0.1);
+    CHECK(full.c_peak < 1.0);
 }
 
 namespace {
 // A 6 m/s jet from a 2-cell nozzle (0.5 m/s through the rest of the bottom) into an empty box of
 // 8 x 2 x 16 cells of 1 mm, at a given Courant number 6 dt / h. Calls `each` after every step.
-void empty_box_jet(double courant, int steps, const std::function<void(World&, double)>& each) {
+// max_courant: the gas step's health-check limit (GasParams::max_courant), if given.
+void empty_box_jet(double courant, int steps, const std::function<void(World&, double)>& each,
+                   double max_courant = -1) {
     const Grid g = make_grid({8, 2, 16}, {1e-3, 1e-3, 1e-3});
     auto w = gas_world(g);
+    if (max_courant > 0)
+        w->get<gas::GasParams>().max_courant = max_courant;
     auto& bc = w->get<gas::GasBoundary>();
     auto bottom = patch(g, BoundaryFace::z_lo, BoundaryType::velocity_inlet);
     bottom.schedule = {{0.0, 0.5, {1.0}}};
@@ -355,11 +366,14 @@ void empty_box_jet(double courant, int steps, const std::function<void(World&, d
 // Courant limit 6 dt / h of order one; the pressure and the drag are implicit. At a Courant
 // number of 0.9 (dt = 1.5e-4 s for the 6 m/s jet in 1 mm cells) an empty box with the jet must
 // stay bounded (|u| within the start-up overshoot of the inlet speed: measured 6.3 m/s) and
-// exactly conservative (1e-13 of the mass over 400 steps).
+// exactly conservative (1e-13 of the mass over 400 steps), and the gas step's health check must
+// let it run: the Courant number it reports each step (PressureSolverStats::max_courant) is the
+// largest |u| dt / h of the velocities that step convected, those published by the step before
+// (no drag here: the same product, equal to round-off), and stays below its limit of 1.
 TEST_CASE("gas step at 0.9 of its Courant limit: jet into an empty box stays bounded") {
-    double m0 = -1, in = 0, balance = 0, u_peak = 0;
+    double m0 = -1, in = 0, balance = 0, u_peak = 0, c_peak = 0, c_mismatch = 0, u_prev = -1;
     bool ok = true;
-    empty_box_jet(0.9, 400, [&](World& w, double dt) {
+    CHECK_NOTHROW(empty_box_jet(0.9, 400, [&](World& w, double dt) {
         in += z_inflow(w, dt);
         if (m0 < 0)
             m0 = gas_mass(w) - in;
@@ -367,53 +381,96 @@ TEST_CASE("gas step at 0.9 of its Courant limit: jet into an empty box stays bou
         const auto b = stability::bounds(w);
         ok = ok && stability::is_bounded(b);
         u_peak = std::max(u_peak, b.u_max);
-    });
-    MESSAGE("Courant 0.9, 400 steps: peak |u| " << u_peak << " m/s, mass balance " << balance);
+        const double c = w.get<gas::PressureSolverStats>().max_courant; // of the velocity convected
+        c_peak = std::max(c_peak, c);
+        if (u_prev > 0)
+            c_mismatch = std::max(c_mismatch, std::abs(c / (u_prev * dt / 1e-3) - 1));
+        u_prev = b.u_max;
+    }));
+    MESSAGE("Courant 0.9, 400 steps: peak |u| " << u_peak << " m/s, peak face Courant number "
+            << c_peak << ", mass balance " << balance);
     CHECK(ok);
     CHECK(balance < 1e-13);
     CHECK(u_peak < 2 * 6.0);
+    CHECK(c_mismatch < 1e-14);
+    CHECK(c_peak < 1.0);
+    CHECK(c_peak > 0.9); // the start-up overshoot above the inlet's 0.9
 }
 
 // Why: past the Courant limit the explicit convection is unstable; the run must then stop with a
-// PhysicsError naming the step, gas_step and the field before it publishes an unphysical state
-// (negative pressure, |u| orders of magnitude above the inlet speed), so that no checkpoint of a
-// blown-up state is written. Checked at Courant 1.1 and 3: every published state must have
-// P > 0, eps rho > 0, all fields finite and |u| < 100 m/s (17x the inlet speed; the stable run
-// peaks at 6.3 m/s), or the step must throw.
-// Known failure (reported for the gas owner, issue #8 item 5): the gas step has no Courant or
-// positivity check. Measured at commit 0f60f01 + the working tree of 11:25 UTC (the numbers move
-// a little with the gas code): at Courant 1.1 the state is bounded for ~140 steps, then |u|
-// grows 2-40x per step (433 m/s published after step 141), P turns negative a few steps later
-// (an earlier build: P = -2.0e8 Pa, then down to -2.7e135 Pa), and only at step 149 does the
-// pressure solve return NaN: "step 149, system 'gas_step', field 'pressure': pressure solve gave
-// a non-finite correction after 0 iterations, relative residual -nan (tolerance 0.000000, cells
-// 256)". At Courant 3: 192 m/s after step 5, stop at step 13. The stop names neither the cause
-// (the Courant number) nor the first bad field (the velocity), and the states published in
-// between (and any checkpoint written from them) are unphysical.
-TEST_CASE("gas step past its Courant limit stops before publishing an unphysical state" *
-          doctest::may_fail()) {
+// PhysicsError naming the step, gas_step and the velocity field before it publishes an
+// unphysical state (negative pressure, |u| far above the inlet speed), so that no checkpoint of a
+// blown-up state is written. Without the gas step's health check (before this test passed) a
+// run at Courant 1.1 was bounded for ~140 steps, then published 433 m/s and negative pressures
+// until the pressure solve failed on NaN at step 149 ("relative residual -nan"); at Courant 3:
+// 192 m/s at step 5, stop at step 13. Checked at Courant 1.1 and 3: every published state must
+// have P > 0, eps rho > 0, all fields finite and |u| < 60 m/s (10x the inlet speed; the stable
+// run peaks at 6.3 m/s), and the run must stop with the Courant error on a velocity field at the
+// step after the last published state. The check takes the velocity each step convected; the
+// inlet itself is past the limit, so the stop comes at step 1, the first to convect the inlet
+// velocity (step 0 starts from rest).
+TEST_CASE("gas step past its Courant limit stops before publishing an unphysical state") {
     for (double courant : {1.1, 3.0}) {
+        CAPTURE(courant);
         std::int64_t step = 0, first_bad = -1;
-        std::string stop;
+        double u_peak = 0;
         stability::Bounds bad;
+        bool stopped = false;
         try {
             empty_box_jet(courant, 200, [&](World& w, double) {
                 ++step;
                 const auto b = stability::bounds(w);
-                if (first_bad < 0 && !(stability::is_bounded(b) && b.u_max < 100.0)) {
+                u_peak = std::max(u_peak, b.u_max);
+                if (first_bad < 0 && !(stability::is_bounded(b) && b.u_max < 10 * 6.0)) {
                     first_bad = step;
                     bad = b;
                 }
             });
         } catch (const PhysicsError& e) {
-            stop = e.what();
+            stopped = true;
+            const std::string what = e.what();
+            MESSAGE("Courant " << courant << ": stop after " << step << " published steps, peak |u| "
+                               << u_peak << " m/s: " << what);
+            CHECK(e.step() == step); // the step that would have published the bad state
             CHECK(e.system() == "gas_step");
+            CHECK((e.field() == "u_x" || e.field() == "u_y" || e.field() == "u_z"));
+            CHECK(what.find("Courant number") != std::string::npos);
+            CHECK(what.find("run.dt") != std::string::npos);
         }
-        MESSAGE("Courant " << courant << ": first unphysical published state at step "
-                           << first_bad << " (" << bad.str() << "); stop: " << stop);
-        CAPTURE(courant);
+        CHECK(stopped);
         CHECK(first_bad == -1);
+        if (first_bad >= 0)
+            MESSAGE("first unphysical published state at step " << first_bad << ": " << bad.str());
     }
+}
+
+// Why: the health check's cell part (P and rho finite and positive) must stop a run on its own
+// when the Courant part is switched off (limit 1e300): at Courant 3 the state then blows up as it
+// did before the check (negative pressure a few steps before the pressure solve failed on NaN at
+// step 13), and the stop must name 'pressure' or 'rho_g' with the cell, before any non-finite or
+// non-positive state is published and before the pressure solve sees it.
+TEST_CASE("gas step with the Courant limit off: non-positive pressure or density stops it") {
+    std::int64_t step = 0, first_bad = -1;
+    bool stopped = false;
+    try {
+        empty_box_jet(3.0, 200, [&](World& w, double) {
+            ++step;
+            const auto b = stability::bounds(w);
+            if (first_bad < 0 && !stability::is_bounded(b))
+                first_bad = step;
+        }, 1e300);
+    } catch (const PhysicsError& e) {
+        stopped = true;
+        const std::string what = e.what();
+        MESSAGE("Courant 3, limit off: stop after " << step << " published steps: " << what);
+        CHECK(e.step() == step);
+        CHECK(e.system() == "gas_step");
+        CHECK((e.field() == "pressure" || e.field() == "rho_g"));
+        CHECK(what.find("not finite and positive at cell (") != std::string::npos);
+        CHECK(what.find("pressure solve") == std::string::npos);
+    }
+    CHECK(stopped);
+    CHECK(first_bad == -1);
 }
 
 namespace {
@@ -510,14 +567,12 @@ TEST_CASE("stiff contact at 0.99 of the time-step limit: bounded and dissipative
 
 // Why: a particle whose position has become NaN (a blow-up upstream, between two particle_guard
 // checks, which run every 100 steps) reaches the porosity mapping at the next gas step. The
-// mapping must not turn that into an out-of-bounds access: it should report it (or leave it to
-// the guard) with a PhysicsError, never crash or write outside its arrays.
-// Known failure (skipped: it crashes the process; reported for the coupling owner): SIGSEGV in
-// coupling::map_particles_to_cells. Stencil::at clamps (x - lo)/h - 1/2 with std::clamp, which
-// passes NaN through, then static_cast<int>(NaN) (undefined; INT_MIN on x86-64) gives a base
-// cell of INT_MIN and a bin index ~2^31, and `++start[bin[a] + 1]` writes far outside `start`.
-// Run it with --no-skip -tc="*porosity mapping*".
-TEST_CASE("a NaN particle position reaching the porosity mapping" * doctest::skip(true)) {
+// mapping must not turn that into an out-of-bounds access: it must report it with a PhysicsError
+// naming the step, porosity_map and the position, never crash or write outside its arrays.
+// (It used to crash: Stencil::at passed NaN through std::clamp, static_cast<int>(NaN) gave a bin
+// index ~2^31 and the counting sort wrote outside its arrays. The mapping now bins non-finite
+// positions safely, counts them and throws.)
+TEST_CASE("a NaN particle position reaching the porosity mapping") {
     const Grid g = make_grid({4, 4, 4}, {1e-3, 1e-3, 1e-3});
     auto w = gas_world(g);
     add_particle(*w, {2e-3, 2e-3, 2e-3}, 5e-4);
@@ -526,29 +581,35 @@ TEST_CASE("a NaN particle position reaching the porosity mapping" * doctest::ski
     s.add<coupling::PorosityMap>();
     s.build();
     std::int64_t k = 0;
+    bool stopped = false;
     try {
         run_gas(s, 1, 1e-5, k, {});
     } catch (const PhysicsError& e) {
-        MESSAGE(std::string(e.what()));
+        stopped = true;
+        const std::string what = e.what();
+        MESSAGE(what);
+        CHECK(e.step() == 0);
+        CHECK(e.system() == "porosity_map");
+        CHECK(e.field() == "position");
+        CHECK(what.find("1 particle(s) with a non-finite position") != std::string::npos);
     }
-    const auto b = stability::bounds(*w);
-    MESSAGE(b.str());
+    CHECK(stopped);
 }
 
-// Why: the same for the DEM neighbour search: a NaN position must not index outside the bins.
-// Known failure (skipped: it crashes; reported for the DEM owner): SIGSEGV in
-// dem::build_neighbor_list. BinGrid::bin3 computes c = floor(NaN) = NaN; both range tests
-// (c < 0, c >= n) are false for NaN, so static_cast<int>(NaN) (INT_MIN) becomes the bin and
-// `++start[bin_of[i] + 1]` writes outside `start`. Also max_displacement2() compares NaN
-// distances, which never trigger a rebuild. Run it with --no-skip -tc="*neighbour search*".
-TEST_CASE("a NaN particle position reaching the neighbour search" * doctest::skip(true)) {
+// Why: the same for the DEM neighbour search: a NaN position must not index outside the bins
+// (it used to: static_cast<int>(floor(NaN)) became the bin) and must stop the run by name.
+TEST_CASE("a NaN particle position reaching the neighbour search") {
     const dem::ContactMaterial mat{3500, 1000, 0.97, 0.33, 0.1};
     Pair p(mat, 1e-6);
     p.add({1e-3, 1e-3, 1e-3}, {0, 0, 0}, 4e-4, 2525);
     p.add({std::nan(""), 2e-3, 2e-3}, {0, 0, 0}, 4e-4, 2525);
     try {
         p.run(2);
+        FAIL("a NaN position was accepted by the neighbour search");
     } catch (const PhysicsError& e) {
         MESSAGE(std::string(e.what()));
+        CHECK(e.system() == "dem_neighbor_search");
+        CHECK(e.field() == "position");
+        CHECK(std::string(e.what()).find("particle row 1") != std::string::npos);
     }
 }

@@ -155,9 +155,9 @@ TEST_CASE("particle step just above t_c/10 is refused with both values in the me
         } catch (const ConfigError& e) {
             MESSAGE(std::string(e.what()));
             CHECK(e.key() == "run.dt");
-            CHECK(std::stod(e.value()) == doctest::Approx(dt).epsilon(1e-5));
-            CHECK(number_after(e.allowed(), "t_c/10 = ") == doctest::Approx(t_c / 10).epsilon(1e-3));
-            CHECK(number_after(e.allowed(), "t_c = ") == doctest::Approx(t_c).epsilon(1e-3));
+            CHECK(std::stod(e.value()) == doctest::Approx(dt).scale(0).epsilon(1e-5));
+            CHECK(number_after(e.allowed(), "t_c/10 = ") == doctest::Approx(t_c / 10).scale(0).epsilon(1e-3));
+            CHECK(number_after(e.allowed(), "t_c = ") == doctest::Approx(t_c).scale(0).epsilon(1e-3));
         }
     }
     {
@@ -172,7 +172,7 @@ TEST_CASE("particle step just above t_c/10 is refused with both values in the me
             // The value the user gave, and the smallest count that would be accepted.
             CHECK(what.find("'coupling.substeps' = '9'") != std::string::npos);
             CHECK(what.find("at least 10 with run.dt = 1e-05 s") != std::string::npos);
-            CHECK(number_after(e.allowed(), "t_c/10 = ") == doctest::Approx(t_c / 10).epsilon(1e-3));
+            CHECK(number_after(e.allowed(), "t_c/10 = ") == doctest::Approx(t_c / 10).scale(0).epsilon(1e-3));
         }
     }
 }

@@ -124,7 +124,7 @@ TEST_CASE("estimate_umf: the fixed-bed line meets the plateau where it should") 
     CHECK(up.fit_points == 3);
     CHECK(up.u_mf == doctest::Approx(0.2).epsilon(1e-12));
     CHECK(dn.u_mf == doctest::Approx(100.0 / 450).epsilon(1e-12));
-    CHECK(dn.plateau == doctest::Approx(100.0));
+    CHECK(dn.plateau == doctest::Approx(100.0).scale(0));
     CHECK_THROWS_AS((void)umf::parse_levels("0.1,0.05", "umf.levels"), ConfigError);
     CHECK_THROWS_AS((void)umf::parse_levels("0.1,x", "umf.levels"), ConfigError);
     CHECK(umf::parse_levels("0.1, 0.2 ,0.3", "k").size() == 3);
