@@ -29,6 +29,9 @@ find_package(tomlplusplus CONFIG REQUIRED)
 add_library(fb_options INTERFACE)
 target_compile_options(fb_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion)
+# No errno from the math functions: nothing reads it, and with it every sqrt carries a branch to a
+# library call for negative arguments inside the contact loops. Results are unchanged (IEEE sqrt).
+target_compile_options(fb_options INTERFACE -fno-math-errno)
 if(FB_WERROR)
   target_compile_options(fb_options INTERFACE -Werror)
 endif()

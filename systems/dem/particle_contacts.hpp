@@ -89,45 +89,68 @@ public:
         std::uint8_t* touching = hist.touching.data();
         double* pf = pair_.data();
 
+        const Law* const laws = laws_.data();
+        const std::size_t count = count_;
         auto owners = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+            // Every pointer the loop uses is a local of this call. Captured by reference, each
+            // was reloaded from memory after every store through `touching` (a uint8_t store may
+            // alias anything): several dependent loads per list entry. (A/B on the 72 500-particle
+            // B bed, 1 thread, with -fno-math-errno: 0.97 of the CPU time. Splitting each chunk
+            // of rows into "find the touching entries" and "evaluate them" was tried again,
+            // over chunks of 512 entries instead of single rows: 1.4-1.8x slower.)
+            const double *const x0 = xp[0], *const x1 = xp[1], *const x2 = xp[2];
+            const double *const u0 = up[0], *const u1 = up[1], *const u2 = up[2];
+            const double *const w0 = wp[0], *const w1 = wp[1], *const w2 = wp[2];
+            double *const f0 = fp[0], *const f1 = fp[1], *const f2 = fp[2];
+            double *const t0 = tp[0], *const t1 = tp[1], *const t2 = tp[2];
+            const double* const dia = dp;
+            const double* const im = imp;
+            const std::uint8_t* const mt = matp;
+            const std::uint32_t* const o = off;
+            const std::uint32_t* const nbr = nb;
+            const std::uint32_t* const sl = slot;
+            double* const spr = spring;
+            std::uint8_t* const tch = touching;
+            double* const buf = pf;
+            const double h = dt;
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                const Vec3 xi{xp[0][i], xp[1][i], xp[2][i]};
-                const Vec3 vi{up[0][i], up[1][i], up[2][i]};
-                const Vec3 wi{wp[0][i], wp[1][i], wp[2][i]};
-                const double ri = 0.5 * dp[i];
-                const double inv_mi = imp[i];
-                const Law* law_row = &laws_[static_cast<std::size_t>(matp[i]) * count_];
+                const Vec3 xi{x0[i], x1[i], x2[i]};
+                const Vec3 vi{u0[i], u1[i], u2[i]};
+                const Vec3 wi{w0[i], w1[i], w2[i]};
+                const double ri = 0.5 * dia[i];
+                const double inv_mi = im[i];
+                const Law* law_row = laws + static_cast<std::size_t>(mt[i]) * count;
                 Vec3 fi{}, ci{};
-                for (std::uint32_t e = off[i]; e != off[i + 1]; ++e) {
-                    const std::uint32_t j = nb[e];
-                    const Vec3 dx{xp[0][j] - xi.x, xp[1][j] - xi.y, xp[2][j] - xi.z};
-                    const double rj = 0.5 * dp[j];
+                for (std::uint32_t e = o[i]; e != o[i + 1]; ++e) {
+                    const std::uint32_t j = nbr[e];
+                    const Vec3 dx{x0[j] - xi.x, x1[j] - xi.y, x2[j] - xi.z};
+                    const double rj = 0.5 * dia[j];
                     const double rsum = ri + rj;
                     const double d2 = dot(dx, dx);
-                    double* s_e = spring + 3 * e;
+                    double* s_e = spr + 3 * e;
                     if (d2 >= rsum * rsum || d2 == 0.0) {
-                        if (touching[e]) { // the contact ended: its spring resets
+                        if (tch[e]) { // the contact ended: its spring resets
                             s_e[0] = s_e[1] = s_e[2] = 0.0;
-                            touching[e] = 0;
-                            std::fill(pf + 6 * slot[e], pf + 6 * slot[e] + 6, 0.0);
+                            tch[e] = 0;
+                            std::fill(buf + 6 * sl[e], buf + 6 * sl[e] + 6, 0.0);
                         }
                         continue;
                     }
                     const double dist = std::sqrt(d2);
                     const Vec3 nrm = (1.0 / dist) * dx;
-                    const Vec3 vj{up[0][j], up[1][j], up[2][j]};
-                    const Vec3 wj{wp[0][j], wp[1][j], wp[2][j]};
+                    const Vec3 vj{u0[j], u1[j], u2[j]};
+                    const Vec3 wj{w0[j], w1[j], w2[j]};
                     // v_rel = (v_i + w_i x r_i n) - (v_j + w_j x (-r_j n))
                     const Vec3 v_rel = (vi - vj) + cross(ri * wi + rj * wj, nrm);
-                    contact::Pair p{rsum - dist, nrm, v_rel, 1.0 / (inv_mi + imp[j])};
+                    contact::Pair p{rsum - dist, nrm, v_rel, 1.0 / (inv_mi + im[j])};
                     Vec3 s{s_e[0], s_e[1], s_e[2]};
-                    const contact::Result res = law_row[matp[j]].evaluate(p, s, dt);
+                    const contact::Result res = law_row[mt[j]].evaluate(p, s, h);
                     s_e[0] = s.x;
                     s_e[1] = s.y;
                     s_e[2] = s.z;
-                    touching[e] = 1;
+                    tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
-                    double* q = pf + 6 * slot[e];
+                    double* q = buf + 6 * sl[e];
                     q[0] = res.force.x;
                     q[1] = res.force.y;
                     q[2] = res.force.z;
@@ -137,17 +160,17 @@ public:
                     fi += res.force;
                     ci += c;
                     acc.max_overlap_ratio =
-                        std::max(acc.max_overlap_ratio, p.delta / std::min(dp[i], dp[j]));
+                        std::max(acc.max_overlap_ratio, p.delta / std::min(dia[i], dia[j]));
                     ++acc.contacts;
                     acc.sliding += res.sliding ? 1 : 0;
                 }
                 // Only row i of the accumulators is written here, and only by this iteration.
-                fp[0][i] = fi.x;
-                fp[1][i] = fi.y;
-                fp[2][i] = fi.z;
-                tp[0][i] = ci.x;
-                tp[1][i] = ci.y;
-                tp[2][i] = ci.z;
+                f0[i] = fi.x;
+                f1[i] = fi.y;
+                f2[i] = fi.z;
+                t0[i] = ci.x;
+                t1[i] = ci.y;
+                t2[i] = ci.z;
             }
             return acc;
         };

@@ -19,6 +19,7 @@
 #include "systems/dem/setup.hpp"
 #include "systems/gas/gas_step.hpp"
 #include "systems/integration/velocity_verlet.hpp"
+#include "tests/gas/gas_test_util.hpp"
 
 #include <doctest/doctest.h>
 
@@ -226,10 +227,7 @@ TEST_CASE("particles exactly on cell faces, edges, corners and the domain bounda
     in.schedule = {{0.0, 0.5, {1.0}}};
     bc.patches = {in, patch(g, BoundaryFace::z_hi, BoundaryType::pressure_outlet)};
     Schedule s(*w);
-    s.add<coupling::PorosityMap>();
-    s.add<gas::GasStep>();
-    s.add<coupling::GasToCells>();
-    s.add<coupling::DragForces>(drag::GidaspowCombined{});
+    gas_test::add_frozen_bed_step(s);
     s.build();
     std::int64_t k = 0;
     run_gas(s, 20, 1e-5, k, {});
@@ -298,10 +296,7 @@ TEST_CASE("6 m/s jet switched on at once into a frozen densest-packed bed") {
         nozzle.schedule = {{0.0, 6.0, {1.0}}, {2e-3, 0.22, {1.0}}}; // on at once, off after 2 ms
         bc.patches = {bottom, nozzle, patch(g, BoundaryFace::z_hi, BoundaryType::pressure_outlet)};
         Schedule s(*w);
-        s.add<coupling::PorosityMap>();
-        s.add<gas::GasStep>();
-        s.add<coupling::GasToCells>();
-        s.add<coupling::DragForces>(drag::GidaspowCombined{});
+        gas_test::add_frozen_bed_step(s);
         s.build();
         std::int64_t k = 0;
         Result r;
