@@ -12,7 +12,10 @@ report (kbe.csv). The reference is the finest setting you give (by default the s
       --variant coarse:grid.nx=10,grid.ny=3,grid.nz=40,grid.hx=0.002,grid.hy=0.00166666667,grid.hz=0.002
 
 Each run goes to OUT/<name> (the reference to OUT/reference); an existing run directory with a
-kbe.csv is reused, so an interrupted table can be finished. Markdown goes to OUT/table.md.
+kbe.csv is reused, so an interrupted table can be finished; a finished run elsewhere can be the
+reference with --reference-dir (it is read, never run or overwritten). Variants may be run by
+separate invocations at the same time (--runs-only, one --variant each, same --out); a last
+invocation with all of them then only reads the runs and writes the table. Markdown goes to OUT/table.md.
 """
 import argparse
 import csv
@@ -59,8 +62,18 @@ def kbe(run_dir):
 def run(a, name, sets):
     out = os.path.join(a.out, name)
     log = os.path.join(a.out, name + ".log")
-    if os.path.exists(os.path.join(out, "kbe.csv")) and os.path.exists(log):
+    if name == "reference" and a.reference_dir:
+        out, log = a.reference_dir, a.reference_log or os.path.join(a.reference_dir, "log.txt")
+        if not os.path.exists(os.path.join(out, "kbe.csv")):
+            sys.exit(f"--reference-dir {out}: no kbe.csv there (is the run finished?)")
+        print(f"reference: {out} (not run here)", file=sys.stderr)
+    elif os.path.exists(os.path.join(out, "kbe.csv")) and os.path.exists(log):
         print(f"{name}: reusing {out}", file=sys.stderr)
+    elif os.path.islink(out) or (os.path.exists(out) and not os.path.exists(log)):
+        # --overwrite would empty a directory this script did not make (a link to a run in
+        # progress, say): refuse instead.
+        sys.exit(f"{name}: {out} exists but is not a finished run of this table; "
+                 "remove it, or give an existing run with --reference-dir")
     else:
         cmd = [a.fluidbed, "run", a.scenario, "--out", out, "--overwrite", "--threads", str(a.threads)]
         if a.preset:
@@ -92,13 +105,23 @@ def main():
     ap.add_argument("--preset", default="quick")
     ap.add_argument("--set", action="append", default=[], help="key=value for every run")
     ap.add_argument("--reference", default="", help="comma-separated key=value of the reference run")
+    ap.add_argument("--reference-dir", default="", help="a finished run to use as the reference "
+                    "(not run, never overwritten); its timing line is read from --reference-log")
+    ap.add_argument("--reference-log", default="", help="the log of --reference-dir (default DIR/log.txt)")
     ap.add_argument("--variant", action="append", default=[], help="name:key=value,key=value")
+    ap.add_argument("--runs-only", action="store_true", help="run the variants, make no table "
+                    "(for invocations side by side; the reference may still be running)")
     ap.add_argument("--threshold", type=float, default=0.85)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="bench-speed-error")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     split = lambda s: [x for x in s.split(",") if x]
+    if a.runs_only:
+        for v in a.variant:
+            name, _, sets = v.partition(":")
+            run(a, name, split(sets))
+        return
     ref_dir, ref_wall, ref_rate = run(a, "reference", split(a.reference))
     ref_track, ref_k = main_track(ref_dir, a.threshold), kbe(ref_dir)
     methods = [m for (t, m) in ref_k if abs(t - a.threshold) < 1e-12 and m.startswith("simulated")]
