@@ -113,6 +113,31 @@ Estimate estimate_umf(const std::vector<Level>& levels, double wa, double fracti
     return e;
 }
 
+Bubbling estimate_umb(const std::vector<Level>& levels, double wa, double threshold) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    Bubbling b{nan, nan, nan};
+    const Level* below = nullptr;
+    for (const auto& l : levels) {
+        if (!l.increasing || l.samples == 0)
+            continue;
+        const double s = l.dp_std / wa;
+        if (s < threshold) {
+            below = &l;
+            continue;
+        }
+        b.u_above = l.u;
+        if (below == nullptr) {
+            b.u_mb = l.u;
+        } else {
+            const double s0 = below->dp_std / wa;
+            b.u_below = below->u;
+            b.u_mb = below->u + (threshold - s0) / (s - s0) * (l.u - below->u);
+        }
+        return b;
+    }
+    return b;
+}
+
 } // namespace umf
 
 namespace {
@@ -137,6 +162,8 @@ std::vector<ParamSpec> umf_params() {
         int_param("umf.sample_every", 10, 1, 1'000'000, "gas steps between pressure-drop samples"),
         real_param("umf.fixed_fraction", 0.85, "-", 0.1, 1,
                    "decreasing-branch levels with dp < fraction x W/A are the fixed bed of the fit"),
+        real_param("umf.bubbling_std", 0.01, "-", 1e-6, 1,
+                   "U_mb: the increasing-branch velocity where std(dp) / (W/A) first reaches this"),
     };
     auto b = fluidized::bed_params(fluidized::particle_class("geldart-b"), geldart_b_column());
     p.insert(p.end(), b.begin(), b.end());
@@ -192,7 +219,8 @@ std::unique_ptr<Simulation> build_umf(const ParamSet& p) {
     });
 
     const double fraction = p.real("umf.fixed_fraction");
-    sim->add_finish_hook([plan, fraction](Simulation& sm, const std::string& dir) {
+    const double bubbling = p.real("umf.bubbling_std");
+    sim->add_finish_hook([plan, fraction, bubbling](Simulation& sm, const std::string& dir) {
         World& w = sm.world();
         const auto& sums = w.get<umf::LevelSums>();
         std::vector<umf::Level> lv = plan;
@@ -212,16 +240,21 @@ std::unique_ptr<Simulation> build_umf(const ParamSet& p) {
                      "points, dp = {:.1f} + {:.1f} u) | increasing branch {:.4f} m/s | measured "
                      "plateau {:.2f} Pa",
                      wa, dn.u_mf, dn.fit_points, dn.intercept, dn.slope, up.u_mf, dn.plateau);
+        const umf::Bubbling mb = umf::estimate_umb(lv, wa, bubbling);
+        spdlog::info("umf: U_mb = {:.4g} m/s (increasing branch, std(dp)/(W/A) reaches {} "
+                     "between {:.4g} and {:.4g} m/s)",
+                     mb.u_mb, bubbling, mb.u_below, mb.u_above);
         if (dir.empty())
             return;
         namespace fs = std::filesystem;
         std::ofstream csv(fs::path(dir) / "umf.csv");
         csv << "level,branch,u_superficial [m/s],dp [Pa],dp_std [Pa],dp_over_weight [-],"
-               "bed_height [m],samples\n";
+               "dp_std_over_weight [-],bed_height [m],samples\n";
         csv.precision(10);
         for (std::size_t i = 0; i < lv.size(); ++i)
             csv << i << ',' << (lv[i].increasing ? "up" : "down") << ',' << lv[i].u << ','
-                << lv[i].dp << ',' << lv[i].dp_std << ',' << lv[i].dp / wa << ',' << lv[i].height
+                << lv[i].dp << ',' << lv[i].dp_std << ',' << lv[i].dp / wa << ','
+                << lv[i].dp_std / wa << ',' << lv[i].height
                 << ',' << lv[i].samples << '\n';
         std::ofstream txt(fs::path(dir) / "umf.txt");
         txt.precision(8);
@@ -230,7 +263,10 @@ std::unique_ptr<Simulation> build_umf(const ParamSet& p) {
             << "\nfit_intercept_Pa " << dn.intercept << "\nfit_slope_Pa_s_m " << dn.slope
             << "\nplateau_measured_Pa " << dn.plateau << "\nu_mf_increasing_m_s " << up.u_mf
             << "\nrule decreasing branch; fixed bed = levels with dp < " << fraction
-            << " W/A; least-squares line meets dp = W/A\n";
+            << " W/A; least-squares line meets dp = W/A\n"
+            << "u_mb_m_s " << mb.u_mb << "\nu_mb_bracket_m_s " << mb.u_below << ' ' << mb.u_above
+            << "\nu_mb_rule increasing branch; std(dp) / (W/A) first reaches " << bubbling
+            << ", linear between levels\n";
         plot::Spec ps;
         ps.title = "pressure drop over the bed";
         ps.xlabel = "superficial velocity [m/s]";

@@ -69,6 +69,19 @@ struct Estimate {
 [[nodiscard]] Estimate estimate_umf(const std::vector<Level>& levels, double weight_per_area,
                                     double fraction, bool decreasing = true);
 
+// Minimum bubbling velocity from the onset of pressure-drop fluctuations (the paper's U_mb):
+// on the increasing branch, the normalised fluctuation s(u) = dp_std / (W/A) of each level (the
+// standard deviation of the sampled dp over its averaging window). U_mb is where s first reaches
+// `threshold`, interpolated linearly in s between that level and the level below it; NaN when no
+// level reaches it. The threshold is a choice (umf.bubbling_std): umf.csv has s for every level.
+struct Bubbling {
+    double u_mb = 0;    // [m/s]
+    double u_below = 0; // the last level below the threshold [m/s] (NaN: the first level)
+    double u_above = 0; // the first level at or above it [m/s] (NaN: none)
+};
+[[nodiscard]] Bubbling estimate_umb(const std::vector<Level>& levels, double weight_per_area,
+                                    double threshold);
+
 // "0.05, 0.1,0.2" -> {0.05, 0.1, 0.2}; throws ConfigError(key) unless strictly increasing > 0.
 [[nodiscard]] std::vector<double> parse_levels(const std::string& text, const std::string& key);
 

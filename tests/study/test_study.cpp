@@ -184,6 +184,31 @@ TEST_CASE("estimate_umf: the fixed-bed line meets the plateau where it should") 
     CHECK(umf::parse_levels("0.1, 0.2 ,0.3", "k").size() == 3);
 }
 
+TEST_CASE("estimate_umb: the fluctuation threshold is crossed where it should, on the rising branch") {
+    // W/A = 100 Pa; std(dp) 0.1, 0.2, 0.5, 3, 6 Pa on the way up: s = 0.001 .. 0.06. A threshold
+    // of 0.01 lies between the levels 0.006 (s = 0.005) and 0.008 m/s (s = 0.03), at a fifth of
+    // the way: U_mb = 0.006 + (0.01 - 0.005) / (0.03 - 0.005) x 0.002 = 0.0064 m/s. The
+    // decreasing branch (large std everywhere) must not count.
+    std::vector<umf::Level> lv;
+    const double us[] = {0.002, 0.004, 0.006, 0.008, 0.010};
+    const double sd[] = {0.1, 0.2, 0.5, 3.0, 6.0};
+    for (int i = 0; i < 5; ++i)
+        lv.push_back({us[i], true, 90, sd[i], 0, 5});
+    for (int i = 3; i >= 0; --i)
+        lv.push_back({us[i], false, 90, 50.0, 0, 5});
+    const auto b = umf::estimate_umb(lv, 100.0, 0.01);
+    CHECK(b.u_below == 0.006);
+    CHECK(b.u_above == 0.008);
+    CHECK(b.u_mb == doctest::Approx(0.0064).epsilon(1e-12));
+    // Reached at the first level: no level below, U_mb is that level; never reached: NaN.
+    const auto first = umf::estimate_umb(lv, 100.0, 1e-4);
+    CHECK(first.u_mb == 0.002);
+    CHECK(std::isnan(first.u_below));
+    const auto never = umf::estimate_umb(lv, 100.0, 0.5);
+    CHECK(std::isnan(never.u_mb));
+    CHECK(std::isnan(never.u_above));
+}
+
 TEST_CASE("copy_particle_state copies the shared particle columns and the contact history") {
     World a, b;
     a.add_fields<particle::Id, particle::Position, particle::Velocity, particle::Diameter>();
