@@ -41,13 +41,17 @@ def num(s):
         return math.nan
 
 
-def main_track(run_dir, threshold):
-    """time -> (d_b, c_b) of the track with the most records at `threshold` (the report's rule)."""
+def main_track(run_dir, threshold, tracer_fraction=0.01):
+    """time -> (d_b, c_b) of the report's main track (bubbles::main_track): the id with the most
+    records at `threshold` that carry tracer, C_b >= tracer_fraction x the largest C_b there."""
     recs = [r for r in read_csv(os.path.join(run_dir, "bubbles.csv"))
             if abs(num(r["threshold"]) - threshold) < 1e-12 and r["id"] != "0"]
+    c_max = max((num(r["c_b"]) for r in recs if math.isfinite(num(r["c_b"]))), default=0.0)
+    c_min = tracer_fraction * c_max if c_max > 0 else -1.0
     counts = {}
     for r in recs:
-        counts[r["id"]] = counts.get(r["id"], 0) + 1
+        if num(r["c_b"]) >= c_min:
+            counts[r["id"]] = counts.get(r["id"], 0) + 1
     if not counts:
         return {}
     best = max(counts, key=lambda k: (counts[k], -int(k)))
