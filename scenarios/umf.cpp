@@ -114,8 +114,7 @@ Estimate estimate_umf(const std::vector<Level>& levels, double wa, double fracti
 }
 
 Bubbling estimate_umb(const std::vector<Level>& levels, double wa, double threshold) {
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    Bubbling b{nan, nan, nan};
+    Bubbling b; // all NaN until a level reaches the threshold
     const Level* below = nullptr;
     for (const auto& l : levels) {
         if (!l.increasing || l.samples == 0)

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <istream>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -75,9 +76,10 @@ struct Estimate {
 // `threshold`, interpolated linearly in s between that level and the level below it; NaN when no
 // level reaches it. The threshold is a choice (umf.bubbling_std): umf.csv has s for every level.
 struct Bubbling {
-    double u_mb = 0;    // [m/s]
-    double u_below = 0; // the last level below the threshold [m/s] (NaN: the first level)
-    double u_above = 0; // the first level at or above it [m/s] (NaN: none)
+    static constexpr double none = std::numeric_limits<double>::quiet_NaN();
+    double u_mb = none;    // [m/s]
+    double u_below = none; // the last level below the threshold [m/s] (NaN: the first level)
+    double u_above = none; // the first level at or above it [m/s] (NaN: none)
 };
 [[nodiscard]] Bubbling estimate_umb(const std::vector<Level>& levels, double weight_per_area,
                                     double threshold);
