@@ -4,8 +4,9 @@
 Runs one bubble case at a reference setting and at each variant, in the same command on the same
 machine, and prints per variant: the wall time of the run, its particle-steps per second, and its
 error against the reference on what the study measures: the main bubble's D_b(t) and C_b(t) (the
-largest relative difference over the output times both runs have), and each simulated K_be of the
-report (kbe.csv). The reference is the finest setting you give (by default the scenario's own).
+largest relative difference over the output times both runs have, up to the end of the reference's
+K_be window and over the whole track), and each simulated K_be of the report (kbe.csv). The
+variant's main bubble is the void that is where the reference's is (see main_track). The reference is the finest setting you give (by default the scenario's own).
 
   bench/speed_error.py --scenario geldart-b-bubble --preset quick \\
       --variant drag10:coupling.drag_interval=10 \\
@@ -41,21 +42,61 @@ def num(s):
         return math.nan
 
 
-def main_track(run_dir, threshold, tracer_fraction=0.01):
-    """time -> (d_b, c_b) of the report's main track (bubbles::main_track): the id with the most
-    records at `threshold` that carry tracer, C_b >= tracer_fraction x the largest C_b there."""
-    recs = [r for r in read_csv(os.path.join(run_dir, "bubbles.csv"))
-            if abs(num(r["threshold"]) - threshold) < 1e-12 and r["id"] != "0"]
-    c_max = max((num(r["c_b"]) for r in recs if math.isfinite(num(r["c_b"]))), default=0.0)
+def tracks(run_dir, threshold):
+    """id -> {time: record} of the voids at `threshold` (id 0 is the background)."""
+    out = {}
+    for r in read_csv(os.path.join(run_dir, "bubbles.csv")):
+        if abs(num(r["threshold"]) - threshold) < 1e-12 and r["id"] != "0":
+            out.setdefault(r["id"], {})[round(num(r["time"]), 9)] = r
+    return out
+
+
+def carrying(ts, tracer_fraction=0.01):
+    """id -> records that carry tracer: C_b >= tracer_fraction x the largest C_b of the run."""
+    c_max = max((num(r["c_b"]) for t in ts.values() for r in t.values() if math.isfinite(num(r["c_b"]))),
+                default=0.0)
     c_min = tracer_fraction * c_max if c_max > 0 else -1.0
-    counts = {}
-    for r in recs:
-        if num(r["c_b"]) >= c_min:
-            counts[r["id"]] = counts.get(r["id"], 0) + 1
+    return {k: n for k, n in ((k, sum(num(r["c_b"]) >= c_min for r in t.values())) for k, t in ts.items()) if n}
+
+
+def main_track(run_dir, threshold, like=None):
+    """time -> record of the run's main bubble.
+
+    Without `like`: the report's rule (bubbles::main_track), the id with the most records that
+    carry tracer. With `like` (the reference's main track): the void of this run that is the same
+    bubble, i.e. the tracer-carrying id whose centroid is within a bubble diameter of the
+    reference's at the most common output times. Two runs number their voids independently (a
+    coarser run may resolve one more fluidization void first), so the report's rule alone may
+    pick different bubbles in the two and compare them."""
+    ts = tracks(run_dir, threshold)
+    counts = carrying(ts)
     if not counts:
         return {}
     best = max(counts, key=lambda k: (counts[k], -int(k)))
-    return {round(num(r["time"]), 9): (num(r["d_b"]), num(r["c_b"])) for r in recs if r["id"] == best}
+    if like:
+        def near(t, r):
+            q = like[t]
+            reach = max(num(q["d_b"]), num(r["d_b"]))
+            return math.hypot(num(r["x"]) - num(q["x"]), num(r["z"]) - num(q["z"])) < reach
+        score = {k: sum(near(t, r) for t, r in ts[k].items() if t in like) for k in counts}
+        if max(score.values()) > 0:
+            best = max(score, key=lambda k: (score[k], counts[k], -int(k)))
+    return ts[best]
+
+
+def rel_diff(track, ref, column, t_end=math.inf):
+    """Largest |track/ref - 1| of `column` over the output times both have, up to t_end."""
+    common = [t for t in track if t in ref and t <= t_end + 1e-12]
+    return max((abs(num(track[t][column]) / num(ref[t][column]) - 1) for t in common
+                if num(ref[t][column]) > 0), default=math.nan)
+
+
+def window_end(run_dir, threshold):
+    path = os.path.join(run_dir, "kbe.csv")
+    if not os.path.exists(path):
+        return math.nan
+    ends = [num(r["window_end"]) for r in read_csv(path) if abs(num(r["threshold"]) - threshold) < 1e-12]
+    return ends[0] if ends else math.nan
 
 
 def kbe(run_dir):
@@ -128,18 +169,19 @@ def main():
         return
     ref_dir, ref_wall, ref_rate = run(a, "reference", split(a.reference))
     ref_track, ref_k = main_track(ref_dir, a.threshold), kbe(ref_dir)
+    t_w = window_end(ref_dir, a.threshold)
     methods = [m for (t, m) in ref_k if abs(t - a.threshold) < 1e-12 and m.startswith("simulated")]
-    head = ["variant", "settings", "wall [s]", "particle-steps/s", "max rel. diff. D_b(t)", "max rel. diff. C_b(t)"]
+    head = ["variant", "settings", "wall [s]", "particle-steps/s", "main void (id)",
+            f"D_b(t) to {t_w:.3g} s", f"C_b(t) to {t_w:.3g} s", "D_b(t) whole track", "C_b(t) whole track"]
     head += [f"{m.replace('simulated, ', '')}: K_be [1/s] (rel. error)" for m in methods]
     rows = []
     for v in [f"reference:{a.reference}"] + a.variant:
         name, _, sets = v.partition(":")
         d, wall, rate = (ref_dir, ref_wall, ref_rate) if name == "reference" else run(a, name, split(sets))
-        track, k = main_track(d, a.threshold), kbe(d)
-        common = sorted(set(track) & set(ref_track))
-        ed = max((abs(track[t][0] / ref_track[t][0] - 1) for t in common if ref_track[t][0] > 0), default=math.nan)
-        ec = max((abs(track[t][1] / ref_track[t][1] - 1) for t in common if ref_track[t][1] > 0), default=math.nan)
-        row = [name, sets or "(reference)", f"{wall:.1f}", f"{rate:.3g}", f"{ed:.3g}", f"{ec:.3g}"]
+        track, k = main_track(d, a.threshold, like=ref_track), kbe(d)
+        tid = next(iter(track.values()))["id"] if track else "-"
+        errs = [rel_diff(track, ref_track, c, e) for e in (t_w, math.inf) for c in ("d_b", "c_b")]
+        row = [name, sets or "(reference)", f"{wall:.1f}", f"{rate:.3g}", tid] + [f"{e:.3g}" for e in errs]
         for m in methods:
             kv, kr = k.get((a.threshold, m), math.nan), ref_k.get((a.threshold, m), math.nan)
             row.append(f"{kv:.4g} ({kv / kr - 1:+.2%})" if kr == kr and kr != 0 and kv == kv else f"{kv:.4g}")

@@ -91,6 +91,12 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                 "settle.ke_ratio=" + real(p.real("prepare.ke_ratio")),
                 "output.interval=0",
                 "output.checkpoint_interval=0"};
+    if (const double k = p.real("dem.stiffness_scale"); k != 1) {
+        // Only when scaled, so that the default bed's cache key is the one it always had.
+        const std::string key = c.name == "geldart-a" ? "geldart_a." : "geldart_b.";
+        src.sets.push_back(key + "k_n=" + real(c.k_n * k));
+        src.sets.push_back(key + "k_t=" + real(c.k_t * k));
+    }
     const ParamSet sp = resolve_params(settle, src);
     auto sim = settle.build(sp);
     const std::string cache = cache_dir(p);
@@ -242,6 +248,11 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
                   "gas steps between spatial sorts of the particles (0: never)"),
         real_param("dem.overlap_limit", 0.05, "-", 1e-4, 0.5,
                    "stop with a PhysicsError when overlap / d_p exceeds this"),
+        real_param("dem.stiffness_scale", 1, "-", 1e-4, 100,
+                   "factor on the class's spring stiffnesses k_n and k_t (restitution and friction "
+                   "kept). Below 1 it is the soft-particle approximation: the collision time grows "
+                   "as scale^-1/2, so the particle step may grow by as much; the error it costs is "
+                   "in bench/README.md. The settled bed is made with the same springs"),
         choice_param("coupling.drag", "gidaspow", drag::drag_model_names(),
                      "drag law (gidaspow: Ergun below eps 0.8, Wen-Yu above, SPEC.md §2)"),
         int_param("coupling.drag_interval", 1, 1, 1000,
@@ -360,8 +371,8 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     dom.hi = {g.n[0] * g.h[0], g.n[1] * g.h[1], g.n[2] * g.h[2]};
     w.emplace<Gravity>().g = {0, 0, -p.real("gravity")};
     dem::ContactMaterial mat;
-    mat.k_n = c.k_n;
-    mat.k_t = c.k_t;
+    mat.k_n = c.k_n * p.real("dem.stiffness_scale");
+    mat.k_t = c.k_t * p.real("dem.stiffness_scale");
     mat.e_n = c.e_n;
     mat.e_t = c.e_t;
     mat.mu_f = c.mu_f;

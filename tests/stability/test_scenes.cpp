@@ -177,6 +177,19 @@ TEST_CASE("particle step just above t_c/10 is refused with both values in the me
     }
 }
 
+// Why: dem.stiffness_scale is the soft-particle knob of the speed-against-error table: it must
+// reach the springs of the coupled scene (k_n, k_t times the scale) and, since t_c ~ k^-1/2, let
+// the particle step grow by scale^-1/2: 5 sub-steps of 1e-5 s (2e-6 s) are refused at the
+// class's springs (t_c/10 = 1.09e-6 s) and accepted at a quarter of them (t_c/10 = 2.18e-6 s).
+TEST_CASE("dem.stiffness_scale scales the springs and the allowed particle step") {
+    CHECK_THROWS_AS((void)build("geldart-b-bubble", "smoke", {"coupling.substeps=5"}), ConfigError);
+    auto sim = build("geldart-b-bubble", "smoke", {"coupling.substeps=5", "dem.stiffness_scale=0.25"});
+    const auto& m = sim->world().get<dem::MaterialTable>().pair.at(0);
+    CHECK(m.k_n == 3500 * 0.25);
+    CHECK(m.k_t == 1000 * 0.25);
+    CHECK(m.e_n == 0.97);
+}
+
 // Why: a particle step just under the limit is allowed, so it must be stable in a real bed: the
 // settle-bed smoke (300 Geldart-B particles poured and settling) with a 10x stiffer spring
 // (k_n = 35 000 N/m, t_c = 3.4e-6 s) at dt = 0.99 t_c/10. Bounded: all particles finite and
