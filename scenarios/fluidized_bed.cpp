@@ -148,13 +148,13 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
 
 template <class Law>
 Schedule particle_schedule(World& w, const dem::MaterialTable& mt, const drag::DragModel& drag,
-                           int drag_interval) {
+                           int drag_interval, coupling::MappingScheme scheme) {
     using F = ForceSum<particle::ContactForce, particle::WallForce, particle::DragForce,
                        particle::PressureForce>;
     using T = TorqueSum<particle::ContactTorque, particle::WallTorque>;
     Schedule inner(w, "particles");
     dem::add_dem_step<Law, F, T>(inner, mt,
-                                 [&](Schedule& s) { s.add<coupling::DragForces>(drag, drag_interval); });
+                                 [&](Schedule& s) { s.add<coupling::DragForces>(drag, drag_interval, scheme); });
     inner.add<ParticleGuard>(100);
     return inner;
 }
@@ -255,6 +255,10 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
                    "in bench/README.md. The settled bed is made with the same springs"),
         choice_param("coupling.drag", "gidaspow", drag::drag_model_names(),
                      "drag law (gidaspow: Ergun below eps 0.8, Wen-Yu above, SPEC.md §2)"),
+        choice_param("coupling.mapping", "trilinear", {"trilinear", "centroid"},
+                     "particle <-> cell weights of the porosity, the gas seen by a particle and "
+                     "the drag reaction (trilinear: on the cell centres, continuous in x; "
+                     "centroid: the cell holding the particle's centre, eps jumps at faces)"),
         int_param("coupling.drag_interval", 1, 1, 1000,
                   "particle sub-steps between drag evaluations; between them each particle keeps "
                   "its drag coefficient, gas velocity and pressure force and only its slip is "
@@ -428,12 +432,13 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     }
     const auto contact = dem::contact_law_by_name("cundall-strack-1979", "contact.law");
     const int drag_interval = int(p.integer("coupling.drag_interval"));
+    const coupling::MappingScheme scheme = coupling::mapping_scheme(p.text("coupling.mapping"));
 
     w.emplace<GasMassBudget>();
     // prepare: the settled bed, then the gas switched on over it. It runs on first use (run(),
     // bench, step()), not here: `graph` needs only the composition, and a restart loads the
     // state instead of making it (see Simulation::set_initial_state).
-    sim->set_initial_state([p, &c, g](Simulation& s) {
+    sim->set_initial_state([p, &c, g, scheme](Simulation& s) {
         World& wd = s.world();
         prepare_bed(wd, p, c, g);
         // Gas on: porosity of the settled bed, gas at rest at the outlet pressure.
@@ -443,7 +448,8 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
                                   wd.particles().cspan<Diameter>().comp(0),
                                   {nullptr, nullptr, nullptr},
                                   nullptr,
-                                  x.size()};
+                                  x.size(),
+                                  scheme};
         coupling::MappingOutput out{wd.span<gas::VolumeFraction>().comp(0),
                                     {sf.comp(0), sf.comp(1), sf.comp(2)},
                                     wd.span<coupling::SolidDragCoef>().comp(0)};
@@ -457,7 +463,7 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     });
 
     auto& sch = sim->schedule();
-    sch.add<coupling::PorosityMap>();
+    sch.add<coupling::PorosityMap>(scheme);
     sch.add<gas::GasStep>();
     if (o.species)
         species::add_species_systems(sch);
@@ -466,7 +472,7 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
         [&](auto tag) {
             using Law = typename decltype(tag)::type;
             sch.add_subcycle("particles",
-                             particle_schedule<Law>(w, ds.materials, law, drag_interval), sub);
+                             particle_schedule<Law>(w, ds.materials, law, drag_interval, scheme), sub);
         },
         contact);
     sim->set_particle_updates_per_step(

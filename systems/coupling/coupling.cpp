@@ -8,6 +8,14 @@
 
 namespace fb::coupling {
 
+MappingScheme mapping_scheme(const std::string& name) {
+    if (name == "trilinear")
+        return MappingScheme::trilinear;
+    if (name == "centroid")
+        return MappingScheme::centroid;
+    throw ConfigError("coupling.mapping", name, "one of {trilinear, centroid}");
+}
+
 bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
                             PorosityLimits& lim) {
     MappingWorkspace ws;
@@ -27,7 +35,7 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     std::uint32_t* __restrict bin = ws.bin.data();
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
         for (std::size_t a = b; a < e; ++a) {
-            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a]);
+            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
             bin[a] = std::uint32_t((s.b[0] + 1) + std::size_t(nb[0]) * ((s.b[1] + 1) + std::size_t(nb[1]) * (s.b[2] + 1)));
         }
     });
@@ -50,7 +58,7 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
         for (std::size_t r = b; r < e; ++r) {
             const std::uint32_t a = order[r];
-            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a]);
+            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
             double* __restrict o = S + ncol * r;
             o[0] = s.f[0];
             o[1] = s.f[1];

@@ -18,6 +18,14 @@
 // with < > the mean over the particle sub-steps of the gas step. Since the weights of each
 // particle sum to one, sum_c V SolidDragForce_c = sum_a <F_a> to round-off (exact balance).
 //
+// Centroid scheme (coupling.mapping = centroid, the particle centroid method of Hoomans et al.
+// 1996 and of CFDEM's "centre" void fraction model): the whole particle goes to the cell that holds
+// its centre, w_{a,c} = 1 for that cell and 0 elsewhere, and the particle sees that cell's gas. It
+// is the trilinear stencil with b = floor((x - lo)/h) (clamped into the grid) and f = 0, so the
+// same code maps, interpolates and conserves; what it gives up is continuity: eps_c jumps by
+// V_a/V when a particle crosses a face, which is why trilinear is the default. A fidelity knob,
+// not a speed one: the cost is the same here (bench/README.md, speed against error).
+//
 // Clamp: if a cell's solid fraction exceeds 1 - eps_min (PorosityLimits, default eps_min = 0.25;
 // random close packing is 0.36, so this only triggers for overlapping or squeezed particles), the
 // excess over 1 - eps_min - 0.02 is handed in equal parts to the cell's face neighbours, repeated
@@ -59,13 +67,29 @@
 
 namespace fb::coupling {
 
+enum class MappingScheme { trilinear, centroid };
+
+// coupling.mapping names: "trilinear" (default) and "centroid"; throws ConfigError otherwise.
+MappingScheme mapping_scheme(const std::string& name);
+
 struct Stencil {
     std::array<int, 3> b{};     // base cell per axis, in [-1, n-1]
     std::array<double, 3> f{};  // weight of b+1 per axis
 
-    [[nodiscard]] static Stencil at(const Grid& g, double x, double y, double z) noexcept {
+    [[nodiscard]] static Stencil at(const Grid& g, double x, double y, double z,
+                                    MappingScheme scheme = MappingScheme::trilinear) noexcept {
         Stencil s;
         const double p[3] = {x, y, z};
+        if (scheme == MappingScheme::centroid) {
+            for (int e = 0; e < 3; ++e) {
+                // The cell holding the centre, clamped into the grid (NaN -> 0, as below); a
+                // centre exactly on a face belongs to the cell above it.
+                const double q = std::max(0.0, std::min((p[e] - g.lo[e]) / g.h[e], g.n[e] - 0.5));
+                s.b[e] = static_cast<int>(q); // q >= 0: truncation is floor
+                s.f[e] = 0.0;
+            }
+            return s;
+        }
         for (int e = 0; e < 3; ++e) {
             // Positions are clamped to the grid so a particle outside still maps into it.
             // Written as max(lo, min(q, hi)) so that a NaN position becomes lo (std::clamp
@@ -116,6 +140,7 @@ struct MappingInput {
     const double* force[3];  // sub-step mean drag force per particle, may be null
     const double* coef;      // may be null
     std::size_t n;
+    MappingScheme scheme = MappingScheme::trilinear;
 };
 
 struct MappingOutput {
@@ -147,6 +172,8 @@ public:
     using writes = Writes<PorosityLimits>;
     using overwrites = Overwrites<gas::VolumeFraction, SolidDragForce, SolidDragCoef>;
 
+    explicit PorosityMap(MappingScheme scheme = MappingScheme::trilinear) : scheme_(scheme) {}
+
     template <class V>
     void run(const StepContext& ctx, V& v) {
         auto x = v.template get<particle::Position>();
@@ -155,7 +182,8 @@ public:
                         v.template get<particle::Diameter>().comp(0),
                         {fm.comp(0), fm.comp(1), fm.comp(2)},
                         v.template get<DragCoefMean>().comp(0),
-                        x.size()};
+                        x.size(),
+                        scheme_};
         auto sf = v.template get<SolidDragForce>();
         MappingOutput out{v.template get<gas::VolumeFraction>().comp(0),
                           {sf.comp(0), sf.comp(1), sf.comp(2)},
@@ -167,6 +195,7 @@ public:
 
 private:
     [[noreturn]] static void throw_overpacked(std::int64_t step, const PorosityLimits& lim);
+    MappingScheme scheme_;
     MappingWorkspace ws_;
 };
 
@@ -224,8 +253,9 @@ public:
     // held sub-step keeps PressureForce, so both are declared read-write.
     using writes = Writes<DragForceMean, DragCoefMean, particle::DragForce, particle::PressureForce>;
 
-    explicit DragForces(drag::DragModel law = drag::GidaspowCombined{}, int interval = 1)
-        : law_(law), interval_(interval) {
+    explicit DragForces(drag::DragModel law = drag::GidaspowCombined{}, int interval = 1,
+                        MappingScheme scheme = MappingScheme::trilinear)
+        : law_(law), interval_(interval), scheme_(scheme) {
         if (interval_ < 1)
             throw ConfigError("coupling.drag_interval", std::to_string(interval_),
                               "an integer >= 1 (particle sub-steps between drag evaluations)");
@@ -298,7 +328,7 @@ private:
         double* __restrict HU = held_u_.data();
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
             for (std::size_t a = b; a < e; ++a) {
-                const Stencil s = Stencil::at(g, X[0][a], X[1][a], X[2][a]);
+                const Stencil s = Stencil::at(g, X[0][a], X[1][a], X[2][a], scheme_);
                 // Per axis: the two (clamped) cell indices and their weights, as in for_each.
                 std::size_t ix[2], iy[2], iz[2];
                 double wx[2], wy[2], wz[2];
@@ -380,6 +410,7 @@ private:
     std::vector<CellRecord> cells_; // per gas step, rebuilt on sub-step 0
     drag::DragModel law_;
     int interval_ = 1;
+    MappingScheme scheme_ = MappingScheme::trilinear;
     std::vector<double> held_k_, held_u_; // per particle: K_a and u(x_a) of the last evaluation
 };
 

@@ -200,3 +200,44 @@ Exchange exchange(int interval) {
     return out;
 }
 } // namespace
+
+// Why: coupling.mapping = centroid (coupling.hpp) puts each particle wholly into the cell that
+// holds its centre. Checked against that definition computed independently (floor of x/h per
+// axis): eps_c = 1 - sum_{a in c} V_a / V and the drag reaction sum_{a in c} F_a / V in every cell
+// to round-off (1e-12), a centre exactly on an inner face in the cell above, and one on the top
+// wall in the last cell; the total solid volume and drag are then conserved as for trilinear.
+TEST_CASE("centroid mapping: each particle in the cell that holds its centre") {
+    const Grid g = gas_test::make_grid({6, 3, 8}, {1e-3, 1e-3, 1e-3});
+    Bed b = random_bed(g, 300, 4e-4, 11);
+    b.x[0][0] = 2e-3; b.x[1][0] = 1.5e-3; b.x[2][0] = 4e-3; // on the x face between i = 1 and 2
+    b.x[0][1] = 6e-3; b.x[1][1] = 3e-3; b.x[2][1] = 8e-3;   // the top corner
+    coupling::MappingInput in = b.in();
+    in.scheme = coupling::MappingScheme::centroid;
+    Out o(g.cells());
+    coupling::PorosityLimits lim;
+    lim.eps_min = 0.0; // no clamp: compare the raw deposit
+    REQUIRE(coupling::map_particles_to_cells(g, in, o.out(), lim));
+    std::vector<double> solid(g.cells(), 0.0), fx(g.cells(), 0.0);
+    for (std::size_t a = 0; a < b.n(); ++a) {
+        int ix[3];
+        for (int e = 0; e < 3; ++e)
+            ix[e] = std::min(int(std::floor(b.x[e][a] / g.h[e])), g.n[e] - 1);
+        const std::size_t c = g.cell(ix[0], ix[1], ix[2]);
+        solid[c] += vol(b.d[a]);
+        fx[c] += b.f[0][a];
+        if (a == 0)
+            CHECK(c == g.cell(2, 1, 4));
+        if (a == 1)
+            CHECK(c == g.cell(5, 2, 7));
+    }
+    for (std::size_t c = 0; c < g.cells(); ++c) {
+        CHECK(o.eps[c] == doctest::Approx(1 - solid[c] / g.volume()).epsilon(1e-12));
+        CHECK(o.f[0][c] * g.volume() == doctest::Approx(fx[c]).scale(1e-6).epsilon(1e-12));
+    }
+    // The stencil itself: weight 1 on that cell, 0 on its neighbours.
+    const auto s = coupling::Stencil::at(g, 2e-3, 1.5e-3, 4e-3, coupling::MappingScheme::centroid);
+    CHECK(s.weight(g, {2, 1, 4}) == 1.0);
+    CHECK(s.weight(g, {1, 1, 4}) == 0.0);
+    CHECK(s.weight(g, {3, 1, 4}) == 0.0);
+    CHECK_THROWS_AS(coupling::mapping_scheme("nearest"), ConfigError);
+}
