@@ -6,8 +6,12 @@ each run writes (commit, machine, per-system table), fits log(wall per step) = a
 squares per thread count, and prints the table and the exponent p (p = 1 is linear scaling). With
 gnuplot installed it also writes scaling.png.
 
-  bench/scaling.py --scenario settle-bed --key bed.particles --sizes 10000,30000,100000,300000,1000000 \
-      --threads 1,2 --steps 200 --set bed.class=geldart-b
+  bench/scaling.py --scenario settle-bed --key particles.count --sizes 10000,30000,100000,300000,1000000 \
+      --scale box.width=0.04@72500 --threads 1,2 --steps 200 --set class=geldart-b
+
+--scale KEY=VALUE@N sets KEY to VALUE x size / N for each size: above, the box widens with the
+particle count (the class's 72 500 particles fill a 0.04 m wide box 4 cm deep), so the bed keeps
+its height and depth, i.e. its shape per unit width, instead of piling up in a fixed box.
 """
 import argparse
 import json
@@ -41,6 +45,8 @@ def main():
     ap.add_argument("--warmup", type=int, default=20)
     ap.add_argument("--preset", default="")
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--scale", action="append", default=[], metavar="KEY=VALUE@N",
+                    help="KEY = VALUE x size / N for each size (e.g. box.width=0.04@72500)")
     ap.add_argument("--out", default="bench-scaling")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -56,6 +62,12 @@ def main():
                 cmd += ["--preset", a.preset]
             for s in a.set:
                 cmd += ["--set", s]
+            for s in a.scale:
+                key, _, rest = s.partition("=")
+                value, _, ref = rest.partition("@")
+                if not (key and value and ref):
+                    sys.exit(f"--scale {s}: expected KEY=VALUE@N")
+                cmd += ["--set", f"{key}={float(value) * n / float(ref):.17g}"]
             print("+", " ".join(cmd), flush=True)
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             with open(js) as f:
