@@ -1,5 +1,8 @@
 #include "scenarios/scenario.hpp"
 
+#include "engine/checkpoint.hpp"
+#include "engine/errors.hpp"
+
 namespace fb {
 
 const Scenario& find_scenario(const std::string& name) {
@@ -26,6 +29,17 @@ ParamSet resolve_params(const Scenario& s, const ParamSources& src) {
     }
     if (!src.file.empty())
         apply_file(p, src.file);
+    apply_overrides(p, src.sets);
+    return p;
+}
+
+ParamSet restart_params(const Scenario& s, const ParamSources& src, const std::string& checkpoint) {
+    ParamSet p(s.params());
+    const CheckpointHeader h = read_checkpoint_header(checkpoint);
+    if (h.scenario != s.name)
+        throw CheckpointError("checkpoint '" + checkpoint + "' belongs to scenario '" + h.scenario +
+                              "', not '" + s.name + "'");
+    apply_toml_text(p, h.params_toml, checkpoint);
     apply_overrides(p, src.sets);
     return p;
 }

@@ -36,6 +36,12 @@ struct ParamSources {
 // defaults < preset < file < --set; every problem is a ConfigError, before anything is written.
 [[nodiscard]] ParamSet resolve_params(const Scenario& s, const ParamSources& src);
 
+// A restart's parameters: those saved in the checkpoint, then src.sets (preset and file are not
+// applied: the run already resolved them). Throws CheckpointError if the checkpoint is of another
+// scenario.
+[[nodiscard]] ParamSet restart_params(const Scenario& s, const ParamSources& src,
+                                      const std::string& checkpoint);
+
 // Parameters every time-stepping scenario has (run.*, output.*).
 [[nodiscard]] std::vector<ParamSpec> run_params(double end_time, double dt, double output_interval,
                                                 double vtk_interval, double checkpoint_interval);

@@ -42,19 +42,24 @@ double peak_rss_mib() {
 
 int run_bench(const std::string& name, const ParamSources& src, const BenchOptions& opt) {
     const Scenario& s = find_scenario(name);
-    const ParamSet p = resolve_params(s, src);
+    const ParamSet p = opt.restart.empty() ? resolve_params(s, src) : restart_params(s, src, opt.restart);
     auto sim = s.build(p);
     RunOptions ro;
     ro.threads = opt.threads;
     ro.quiet = true;
     sim->prepare(ro);
-    sim->initialize(); // the scene's prepare stage (a settled bed, maybe cached): not timed
+    if (opt.restart.empty())
+        sim->initialize(); // the scene's prepare stage (a settled bed, maybe cached): not timed
+    else
+        sim->load_checkpoint(opt.restart);
     for (std::int64_t i = 0; i < opt.warmup; ++i)
         sim->step();
     sim->schedule().reset_timings();
     const bool gas = sim->world().has<gas::PressureSolverStats>();
     const auto cg0 = gas ? sim->world().get<gas::PressureSolverStats>() : gas::PressureSolverStats{};
     const double u0 = sim->particle_updates_done();
+    const std::int64_t step0 = sim->step_index();
+    const double time0 = sim->time();
     const auto t0 = std::chrono::steady_clock::now();
     for (std::int64_t i = 0; i < opt.steps; ++i)
         sim->step();
@@ -99,6 +104,9 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["cells"] = nc;
     j["steps"] = opt.steps;
     j["warmup"] = opt.warmup;
+    j["restart"] = opt.restart;
+    j["start_step"] = step0; // of the timed steps
+    j["start_time"] = time0;
     j["wall_s"] = wall;
     j["particle_steps_per_s"] = pps;
     j["cells_per_s"] = cps;

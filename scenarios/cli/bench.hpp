@@ -11,6 +11,7 @@ struct BenchOptions {
     int threads = 0;
     std::string json;
     std::string csv;
+    std::string restart; // checkpoint to start from instead of the initial state
 };
 
 // Runs a scenario for `warmup` untimed then `steps` timed outer steps and prints the per-system

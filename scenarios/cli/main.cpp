@@ -66,17 +66,7 @@ void cmd_graph(const std::string& name, const ParamSources& src) {
 int cmd_run(const std::string& name, ParamSources src, RunOptions opt, bool overwrite) {
     const Scenario& s = find_scenario(name);
     // Parameters first, all of them checked before anything is written.
-    ParamSet p(s.params());
-    if (!opt.restart.empty()) {
-        const CheckpointHeader h = read_checkpoint_header(opt.restart);
-        if (h.scenario != s.name)
-            throw CheckpointError("checkpoint '" + opt.restart + "' belongs to scenario '" +
-                                  h.scenario + "', not '" + s.name + "'");
-        apply_toml_text(p, h.params_toml, opt.restart);
-        apply_overrides(p, src.sets);
-    } else {
-        p = resolve_params(s, src);
-    }
+    const ParamSet p = opt.restart.empty() ? resolve_params(s, src) : restart_params(s, src, opt.restart);
     if (opt.out_dir.empty())
         opt.out_dir = "runs/" + s.name;
     const fs::path dir = opt.out_dir;
@@ -150,6 +140,9 @@ int main(int argc, char** argv) {
     bench->add_option("--threads", bopt.threads, "worker threads (0: all cores)");
     bench->add_option("--json", bopt.json, "also write the result as JSON");
     bench->add_option("--csv", bopt.csv, "also write the per-system table as CSV");
+    bench->add_option("--restart", bopt.restart,
+                      "time from this checkpoint of a run (its parameters, then --set) instead of "
+                      "the scenario's initial state, e.g. a bubble case mid-rise");
 
     std::string ckpt, lammps_out;
     auto* exp = app.add_subcommand("export", "write a checkpoint's particles for other codes");

@@ -17,3 +17,16 @@ file(SHA256 ${dir}/b/vtk/particles_000000200.vtk hb)
 if(NOT ha STREQUAL hb)
   message(FATAL_ERROR "restarted run differs from the straight run")
 endif()
+
+# bench --restart times from the checkpoint: the timed steps start at its step (200) plus the
+# warm-up, with its parameters.
+execute_process(COMMAND ${FB} bench free-fall --restart ${dir}/b/checkpoints/latest.ckpt --steps 5
+                --warmup 2 --json ${dir}/bench.json RESULT_VARIABLE rc OUTPUT_QUIET)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "fluidbed bench --restart failed with ${rc}")
+endif()
+file(READ ${dir}/bench.json js)
+string(JSON step0 GET "${js}" start_step)
+if(NOT step0 EQUAL 202)
+  message(FATAL_ERROR "bench --restart timed from step ${step0}, not 202")
+endif()
