@@ -6,7 +6,8 @@ machine, and prints per variant: the wall time of the run, its particle-steps pe
 error against the reference on what the study measures: the main bubble's D_b(t) and C_b(t) (the
 largest relative difference over the output times both runs have, up to the end of the reference's
 K_be window and over the whole track), and each simulated K_be of the report (kbe.csv). The
-variant's main bubble is the void that is where the reference's is (see main_track). The reference is the finest setting you give (by default the scenario's own).
+variant's main bubble is the void that is where the reference's is (see main_track); where the
+variant's own report fitted another void, its K_be is taken from `fluidbed report --track`. The reference is the finest setting you give (by default the scenario's own).
 
   bench/speed_error.py --scenario geldart-b-bubble --preset quick \\
       --variant drag10:coupling.drag_interval=10 \\
@@ -99,8 +100,8 @@ def window_end(run_dir, threshold):
     return ends[0] if ends else math.nan
 
 
-def kbe(run_dir):
-    path = os.path.join(run_dir, "kbe.csv")
+def kbe(run_dir, name="kbe.csv"):
+    path = os.path.join(run_dir, name)
     return {(num(r["threshold"]), r["method"]): num(r["k_be"]) for r in read_csv(path)} if os.path.exists(path) else {}
 
 
@@ -180,6 +181,14 @@ def main():
         d, wall, rate = (ref_dir, ref_wall, ref_rate) if name == "reference" else run(a, name, split(sets))
         track, k = main_track(d, a.threshold, like=ref_track), kbe(d)
         tid = next(iter(track.values()))["id"] if track else "-"
+        own = main_track(d, a.threshold)
+        if track and own and tid != next(iter(own.values()))["id"]:
+            # The run's report fitted K_be on another void: report this one (fluidbed report
+            # --track writes kbe-track<N>.csv beside the run's own kbe.csv).
+            subprocess.run([a.fluidbed, "report", d, "--track", tid], check=True,
+                           stdout=subprocess.DEVNULL)
+            k = kbe(d, f"kbe-track{tid}.csv")
+            tid += " (report: " + next(iter(own.values()))["id"] + ")"
         errs = [rel_diff(track, ref_track, c, e) for e in (t_w, math.inf) for c in ("d_b", "c_b")]
         row = [name, sets or "(reference)", f"{wall:.1f}", f"{rate:.3g}", tid] + [f"{e:.3g}" for e in errs]
         for m in methods:

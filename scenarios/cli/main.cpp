@@ -153,6 +153,11 @@ int main(int argc, char** argv) {
     std::string run_dir;
     auto* report = app.add_subcommand("report", "write report.md and report.html of a run");
     report->add_option("run-dir", run_dir, "run directory")->required()->check(CLI::ExistingDirectory);
+    int report_track = 0;
+    report->add_option("--track", report_track,
+                       "report this bubble track (an id of bubbles.csv) instead of the main bubble, "
+                       "into report-track<N>.md and kbe-track<N>.csv")
+        ->check(CLI::Range(1, 1'000'000'000));
 
     try {
         app.parse(argc, argv);
@@ -177,7 +182,7 @@ int main(int argc, char** argv) {
         else if (*exp)
             return export_lammps(ckpt, lammps_out);
         else if (*report) {
-            const auto r = cli::write_report(run_dir);
+            const auto r = cli::write_report(run_dir, report_track);
             std::cout << r.markdown << "\n" << r.html << "\n";
         }
     } catch (const ConfigError& e) {

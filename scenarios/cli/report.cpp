@@ -253,7 +253,7 @@ std::vector<std::string> tracer_species(const std::string& series_csv) {
     return out;
 }
 
-ReportResult write_report(const std::string& run_dir) {
+ReportResult write_report(const std::string& run_dir, int track) {
     const fs::path dir = run_dir;
     if (!fs::exists(dir / "bubbles.csv") || !fs::exists(dir / "bubble_steps.csv"))
         throw ConfigError("run-dir", run_dir,
@@ -329,14 +329,15 @@ ReportResult write_report(const std::string& run_dir) {
     }
 
     auto add_plot = [&](const std::string& name, const plot::Spec& spec, const std::string& cap) {
-        const auto r = plot::write_plot((dir / "report" / name).string(), spec);
+        const std::string file = track > 0 ? name + "_track" + std::to_string(track) : name;
+        const auto r = plot::write_plot((dir / "report" / file).string(), spec);
         if (!r.png.empty()) {
-            doc.push_back({Block::image, cap, "report/" + name + ".png", {}});
+            doc.push_back({Block::image, cap, "report/" + file + ".png", {}});
             ++res.plots;
         } else {
             doc.push_back({Block::para,
-                           cap + ": gnuplot not found; data and script in report/" + name +
-                               ".dat and report/" + name + ".gp",
+                           cap + ": gnuplot not found; data and script in report/" + file +
+                               ".dat and report/" + file + ".gp",
                            "", {}});
         }
     };
@@ -441,11 +442,21 @@ ReportResult write_report(const std::string& run_dir) {
         return std::string(b, r.ptr);
     };
     for (double thr_v : rec.thresholds) {
-        const int id = main_track(rec.records, thr_v);
-        const std::string tag = "eps > " + fmt(thr_v);
-        doc.push_back({Block::heading, "## Main bubble, " + tag, "", {}});
+        int id = main_track(rec.records, thr_v);
+        const std::string tag = "eps > " + fmt(thr_v) + (track > 0 ? ", track " + std::to_string(track) : "");
+        doc.push_back({Block::heading, (track > 0 ? "## Bubble track " + std::to_string(track) + ", "
+                                                  : "## Main bubble, ") + tag, "", {}});
+        if (track > 0) {
+            const bool found = std::any_of(rec.records.begin(), rec.records.end(), [&](const auto& r) {
+                return r.id == track && r.threshold == thr_v;
+            });
+            id = found ? track : 0;
+        }
         if (id == 0) {
-            doc.push_back({Block::para, "No bubble found at this threshold.", "", {}});
+            doc.push_back({Block::para, track > 0 ? "Track " + std::to_string(track) +
+                                                        " has no record at this threshold."
+                                                  : "No bubble found at this threshold.",
+                           "", {}});
             continue;
         }
         const TrackSeries s = track_series(rec.records, rec.steps, id, thr_v);
@@ -561,10 +572,11 @@ ReportResult write_report(const std::string& run_dir) {
     doc.push_back({Block::table, "", "", ktable});
     doc.push_back({Block::para, "The same table with full precision and the inputs of each row: "
                                 "kbe.csv.", "", {}});
-    std::ofstream(dir / "kbe.csv") << kcsv.str();
+    const std::string suffix = track > 0 ? "-track" + std::to_string(track) : "";
+    std::ofstream(dir / ("kbe" + suffix + ".csv")) << kcsv.str();
 
-    res.markdown = (dir / "report.md").string();
-    res.html = (dir / "report.html").string();
+    res.markdown = (dir / ("report" + suffix + ".md")).string();
+    res.html = (dir / ("report" + suffix + ".html")).string();
     std::ofstream(res.markdown) << render_md(doc);
     std::ofstream(res.html) << render_html(doc, "fluidbed report: " + scenario);
     return res;

@@ -38,7 +38,10 @@ struct TracerBudgetRow {
 // Species with a <species>_injected column, in column order.
 [[nodiscard]] std::vector<std::string> tracer_species(const std::string& series_csv);
 
-// Throws ConfigError when the directory has no bubble analysis.
-ReportResult write_report(const std::string& run_dir);
+// Throws ConfigError when the directory has no bubble analysis. track > 0 reports that bubble
+// track instead of the main one (bubbles::main_track), into report-track<N>.md/.html and
+// kbe-track<N>.csv (its plots named ..._track<N>), so the run's own report is kept: for comparing
+// the same bubble across runs that number their voids differently (bench/speed_error.py).
+ReportResult write_report(const std::string& run_dir, int track = 0);
 
 } // namespace fb::cli

@@ -147,5 +147,25 @@ TEST_CASE("report on a synthetic run directory") {
     REQUIRE(back.records.size() == r.records.size());
     CHECK(back.records[7].c_b == r.records[7].c_b);
     CHECK(back.records[7].d_b == r.records[7].d_b);
+    // --track N: the main bubble asked for by id gives the same K_be table, written beside the
+    // run's own (which is kept); an id with no record says so instead of fitting anything.
+    {
+        auto slurp = [](const fs::path& p) {
+            std::ifstream f(p);
+            std::stringstream t;
+            t << f.rdbuf();
+            return t.str();
+        };
+        const int id = main_track(r.records, 0.85);
+        REQUIRE(id > 0);
+        const std::string own = slurp(dir / "kbe.csv"), own_md = slurp(dir / "report.md");
+        const auto rt = cli::write_report(dir.string(), id);
+        CHECK(rt.markdown == (dir / ("report-track" + std::to_string(id) + ".md")).string());
+        CHECK(slurp(dir / ("kbe-track" + std::to_string(id) + ".csv")) == own);
+        CHECK(slurp(dir / "kbe.csv") == own);
+        CHECK(slurp(dir / "report.md") == own_md);
+        const auto none = cli::write_report(dir.string(), 999);
+        CHECK(slurp(none.markdown).find("Track 999 has no record at this threshold.") != std::string::npos);
+    }
     MESSAGE("report: " << rep.markdown << ", plots " << rep.plots);
 }
