@@ -255,7 +255,7 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
                    "in bench/README.md. The settled bed is made with the same springs"),
         choice_param("coupling.drag", "gidaspow", drag::drag_model_names(),
                      "drag law (gidaspow: Ergun below eps 0.8, Wen-Yu above, SPEC.md §2)"),
-        choice_param("coupling.mapping", "trilinear", {"trilinear", "centroid"},
+        choice_param("coupling.mapping", "trilinear", coupling::mapping_scheme_names(),
                      "particle <-> cell weights of the porosity, the gas seen by a particle and "
                      "the drag reaction (trilinear: on the cell centres, continuous in x; "
                      "centroid: the cell holding the particle's centre, eps jumps at faces)"),

@@ -442,16 +442,13 @@ ReportResult write_report(const std::string& run_dir, int track) {
         return std::string(b, r.ptr);
     };
     for (double thr_v : rec.thresholds) {
-        int id = main_track(rec.records, thr_v);
+        const bool asked = track > 0 && std::any_of(rec.records.begin(), rec.records.end(), [&](const auto& r) {
+            return r.id == track && r.threshold == thr_v;
+        });
+        const int id = track > 0 ? (asked ? track : 0) : main_track(rec.records, thr_v);
         const std::string tag = "eps > " + fmt(thr_v) + (track > 0 ? ", track " + std::to_string(track) : "");
         doc.push_back({Block::heading, (track > 0 ? "## Bubble track " + std::to_string(track) + ", "
                                                   : "## Main bubble, ") + tag, "", {}});
-        if (track > 0) {
-            const bool found = std::any_of(rec.records.begin(), rec.records.end(), [&](const auto& r) {
-                return r.id == track && r.threshold == thr_v;
-            });
-            id = found ? track : 0;
-        }
         if (id == 0) {
             doc.push_back({Block::para, track > 0 ? "Track " + std::to_string(track) +
                                                         " has no record at this threshold."

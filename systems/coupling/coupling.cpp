@@ -8,12 +8,15 @@
 
 namespace fb::coupling {
 
+std::vector<std::string> mapping_scheme_names() { return {"trilinear", "centroid"}; }
+
 MappingScheme mapping_scheme(const std::string& name) {
-    if (name == "trilinear")
+    const auto names = mapping_scheme_names();
+    if (name == names[0])
         return MappingScheme::trilinear;
-    if (name == "centroid")
+    if (name == names[1])
         return MappingScheme::centroid;
-    throw ConfigError("coupling.mapping", name, "one of {trilinear, centroid}");
+    throw ConfigError("coupling.mapping", name, "one of {" + names[0] + ", " + names[1] + "}");
 }
 
 bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,

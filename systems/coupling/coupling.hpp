@@ -70,7 +70,8 @@ namespace fb::coupling {
 enum class MappingScheme { trilinear, centroid };
 
 // coupling.mapping names: "trilinear" (default) and "centroid"; throws ConfigError otherwise.
-MappingScheme mapping_scheme(const std::string& name);
+[[nodiscard]] std::vector<std::string> mapping_scheme_names();
+[[nodiscard]] MappingScheme mapping_scheme(const std::string& name);
 
 struct Stencil {
     std::array<int, 3> b{};     // base cell per axis, in [-1, n-1]

@@ -239,5 +239,5 @@ TEST_CASE("centroid mapping: each particle in the cell that holds its centre") {
     CHECK(s.weight(g, {2, 1, 4}) == 1.0);
     CHECK(s.weight(g, {1, 1, 4}) == 0.0);
     CHECK(s.weight(g, {3, 1, 4}) == 0.0);
-    CHECK_THROWS_AS(coupling::mapping_scheme("nearest"), ConfigError);
+    CHECK_THROWS_AS((void)coupling::mapping_scheme("nearest"), ConfigError);
 }
