@@ -61,7 +61,7 @@ def carrying(ts, tracer_fraction=0.01):
 
 
 def main_track(run_dir, threshold, like=None):
-    """time -> record of the run's main bubble.
+    """(time -> record of the run's main bubble, id the report's rule picks).
 
     Without `like`: the report's rule (bubbles::main_track), the id with the most records that
     carry tracer. With `like` (the reference's main track): the void of this run that is the same
@@ -72,8 +72,8 @@ def main_track(run_dir, threshold, like=None):
     ts = tracks(run_dir, threshold)
     counts = carrying(ts)
     if not counts:
-        return {}
-    best = max(counts, key=lambda k: (counts[k], -int(k)))
+        return {}, None
+    best = own = max(counts, key=lambda k: (counts[k], -int(k)))
     if like:
         def near(t, r):
             q = like[t]
@@ -82,7 +82,7 @@ def main_track(run_dir, threshold, like=None):
         score = {k: sum(near(t, r) for t, r in ts[k].items() if t in like) for k in counts}
         if max(score.values()) > 0:
             best = max(score, key=lambda k: (score[k], counts[k], -int(k)))
-    return ts[best]
+    return ts[best], own
 
 
 def rel_diff(track, ref, column, t_end=math.inf):
@@ -169,7 +169,7 @@ def main():
             run(a, name, split(sets))
         return
     ref_dir, ref_wall, ref_rate = run(a, "reference", split(a.reference))
-    ref_track, ref_k = main_track(ref_dir, a.threshold), kbe(ref_dir)
+    ref_track, ref_k = main_track(ref_dir, a.threshold)[0], kbe(ref_dir)
     t_w = window_end(ref_dir, a.threshold)
     methods = [m for (t, m) in ref_k if abs(t - a.threshold) < 1e-12 and m.startswith("simulated")]
     head = ["variant", "settings", "wall [s]", "particle-steps/s", "main void (id)",
@@ -179,16 +179,15 @@ def main():
     for v in [f"reference:{a.reference}"] + a.variant:
         name, _, sets = v.partition(":")
         d, wall, rate = (ref_dir, ref_wall, ref_rate) if name == "reference" else run(a, name, split(sets))
-        track, k = main_track(d, a.threshold, like=ref_track), kbe(d)
+        (track, own), k = main_track(d, a.threshold, like=ref_track), kbe(d)
         tid = next(iter(track.values()))["id"] if track else "-"
-        own = main_track(d, a.threshold)
-        if track and own and tid != next(iter(own.values()))["id"]:
+        if track and tid != own:
             # The run's report fitted K_be on another void: report this one (fluidbed report
             # --track writes kbe-track<N>.csv beside the run's own kbe.csv).
             subprocess.run([a.fluidbed, "report", d, "--track", tid], check=True,
                            stdout=subprocess.DEVNULL)
             k = kbe(d, f"kbe-track{tid}.csv")
-            tid += " (report: " + next(iter(own.values()))["id"] + ")"
+            tid += " (report: " + own + ")"
         errs = [rel_diff(track, ref_track, c, e) for e in (t_w, math.inf) for c in ("d_b", "c_b")]
         row = [name, sets or "(reference)", f"{wall:.1f}", f"{rate:.3g}", tid] + [f"{e:.3g}" for e in errs]
         for m in methods:
