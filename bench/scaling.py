@@ -12,6 +12,14 @@ gnuplot installed it also writes scaling.png.
 --scale KEY=VALUE@N sets KEY to VALUE x size / N for each size: above, the box widens with the
 particle count (the class's 72 500 particles fill a 0.04 m wide box 4 cm deep), so the bed keeps
 its height and depth, i.e. its shape per unit width, instead of piling up in a fixed box.
+
+That measures a pour, which has no contacts for its first ~0.1 s. For the cost of a settled bed,
+--tile-data FILE widens a settled bed (a LAMMPS data file, e.g. the peers' B bed) to each size
+with bench/tile_bed.py and runs the scenario from it (`--set init.lammps_data=...`; --key is then
+not needed):
+
+  bench/scaling.py --scenario settle-bed --tile-data /tmp/fluidbed-peers/b_N72500_s12345.settled.data \
+      --sizes 10000,30000,72500,300000,1000000 --threads 1,2 --steps 100 --set settle.min_time=1e3
 """
 import argparse
 import json
@@ -21,6 +29,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+
+import tile_bed
 
 
 def fit(xs, ys):
@@ -38,7 +48,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fluidbed", default="build/fluidbed")
     ap.add_argument("--scenario", required=True)
-    ap.add_argument("--key", required=True, help="parameter that sets the particle count")
+    ap.add_argument("--key", help="parameter that sets the particle count (not with --tile-data)")
+    ap.add_argument("--tile-data", metavar="FILE",
+                    help="settled bed (LAMMPS data) to widen to each size (bench/tile_bed.py)")
     ap.add_argument("--sizes", required=True)
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--steps", type=int, default=100)
@@ -50,14 +62,24 @@ def main():
     ap.add_argument("--out", default="bench-scaling")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
+    if bool(a.key) == bool(a.tile_data):
+        sys.exit("give one of --key and --tile-data")
     sizes = [int(s) for s in a.sizes.split(",")]
+    beds = {}
+    if a.tile_data:
+        for n in sizes:
+            beds[n] = os.path.join(a.out, f"bed_N{n}.data")
+            if not os.path.exists(beds[n]):
+                w = tile_bed.make(a.tile_data, n, beds[n])
+                print(f"{beds[n]}: {n} spheres, box {w:.6g} m wide", flush=True)
     threads = [int(t) for t in a.threads.split(",")]
     rows = []
     for t in threads:
         for n in sizes:
             js = os.path.join(a.out, f"n{n}_t{t}.json")
             cmd = [a.fluidbed, "bench", a.scenario, "--steps", str(a.steps), "--warmup", str(a.warmup),
-                   "--threads", str(t), "--json", js, "--set", f"{a.key}={n}"]
+                   "--threads", str(t), "--json", js, "--set",
+                   f"init.lammps_data={beds[n]}" if a.tile_data else f"{a.key}={n}"]
             if a.preset:
                 cmd += ["--preset", a.preset]
             for s in a.set:

@@ -33,7 +33,14 @@ std::string host() {
     return b;
 }
 
+// The process's own peak: VmHWM of /proc/self/status, which exec resets. getrusage's ru_maxrss
+// is kept across exec on Linux, so a bench started by a large parent (bench/scaling.py after
+// tiling a 10^6-sphere bed) reported the parent's peak (266 MiB for a 10 000-particle bed).
 double peak_rss_mib() {
+    std::ifstream f("/proc/self/status");
+    for (std::string line; std::getline(f, line);)
+        if (line.rfind("VmHWM:", 0) == 0)
+            return std::stod(line.substr(6)) / 1024.0; // "VmHWM:   12345 kB"
     rusage u{};
     getrusage(RUSAGE_SELF, &u);
     return static_cast<double>(u.ru_maxrss) / 1024.0;
