@@ -66,8 +66,9 @@ std::size_t bed_count(const ParamSet& p, const ParticleClass& c, const Grid& g) 
                                                  (g.n[1] * g.h[1]) / (c.ref_width * c.ref_depth)));
 }
 
-// prepare: a settle-bed run of the same particles in the same box, or its cached checkpoint.
-void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid& g) {
+} // namespace
+
+ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g) {
     const Scenario& settle = find_scenario("settle-bed");
     const double dt_p = p.real("run.dt") / double(p.integer("coupling.substeps"));
     auto real = [](double v) {
@@ -91,13 +92,24 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                 "settle.ke_ratio=" + real(p.real("prepare.ke_ratio")),
                 "output.interval=0",
                 "output.checkpoint_interval=0"};
+    const std::string cls = c.name == "geldart-a" ? "geldart_a." : "geldart_b.";
+    // Both only when not the default, so that the default bed's cache key is the one it always
+    // had.
     if (const double k = p.real("dem.stiffness_scale"); k != 1) {
-        // Only when scaled, so that the default bed's cache key is the one it always had.
-        const std::string key = c.name == "geldart-a" ? "geldart_a." : "geldart_b.";
-        src.sets.push_back(key + "k_n=" + real(c.k_n * k));
-        src.sets.push_back(key + "k_t=" + real(c.k_t * k));
+        src.sets.push_back(cls + "k_n=" + real(c.k_n * k));
+        src.sets.push_back(cls + "k_t=" + real(c.k_t * k));
     }
-    const ParamSet sp = resolve_params(settle, src);
+    if (p.text("prepare.friction") == "frictionless")
+        src.sets.push_back(cls + "mu_f=0");
+    return resolve_params(settle, src);
+}
+
+namespace {
+
+// prepare: a settle-bed run of the same particles in the same box, or its cached checkpoint.
+void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid& g) {
+    const Scenario& settle = find_scenario("settle-bed");
+    const ParamSet sp = settle_params(p, c, g);
     auto sim = settle.build(sp);
     const std::string cache = cache_dir(p);
     fs::path file;
@@ -233,6 +245,11 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
         real_param("prepare.min_time", 0.03, "s", 0, 100, "no rest check before this time"),
         real_param("prepare.ke_ratio", 1e-6, "-", 0, 1,
                    "at rest when kinetic energy per particle < ke_ratio x m g d"),
+        choice_param("prepare.friction", "class", {"class", "frictionless"},
+                     "Coulomb friction while the poured bed settles. class: the class's mu_f "
+                     "(SPEC.md §3); frictionless: mu_f = 0 (particles and walls) while settling "
+                     "only, which packs the bed denser (the usual DEM way to a packing near "
+                     "random close packing); the coupled stages always use the class's mu_f"),
         text_param("prepare.cache", "auto",
                    "folder of prepared-bed checkpoints (settled; fluidized for the bubble cases) "
                    "keyed by a hash of the parameters that make them: reused when present, "

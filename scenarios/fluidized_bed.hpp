@@ -101,6 +101,10 @@ struct CoupledOptions {
 // The grid of a coupled scene from its grid.* parameters.
 [[nodiscard]] Grid grid_from(const ParamSet& p);
 
+// The settle-bed parameters of the prepare stage: the same particles in the same box, at the
+// particle step, with the prepare.* limits, dem.stiffness_scale and prepare.friction applied.
+[[nodiscard]] ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g);
+
 // A whole-face patch of the grid's face f.
 [[nodiscard]] gas::BoundaryPatch whole_face(const Grid& g, gas::BoundaryFace f, gas::BoundaryType t);
 

@@ -190,6 +190,35 @@ TEST_CASE("dem.stiffness_scale scales the springs and the allowed particle step"
     CHECK(m.e_n == 0.97);
 }
 
+// Why: prepare.friction=frictionless is the denser-packing preparation of the Geldart-A U_mf
+// (VALIDATION.md 1c: 12 000 particles settle to porosity 0.392 without friction, 0.4475 with
+// it). It must reach the settling (mu_f = 0 in the settle-bed parameters, so also a bed cache
+// key of its own) and nothing else: the coupled stages keep the class's mu_f. The default
+// leaves the settle parameters as they were, so existing cached beds stay valid.
+TEST_CASE("prepare.friction=frictionless reaches the settling only") {
+    for (const std::string cls : {"geldart-b", "geldart-a"}) {
+        const Scenario& umf = find_scenario("umf");
+        ParamSources src;
+        src.preset = "smoke";
+        src.sets = {"class=" + cls};
+        const ParamSet normal = resolve_params(umf, src);
+        src.sets.push_back("prepare.friction=frictionless");
+        const ParamSet frictionless = resolve_params(umf, src);
+        const auto& c = fluidized::particle_class(cls);
+        const Grid g = fluidized::grid_from(normal);
+        const std::string key = cls == "geldart-a" ? "geldart_a.mu_f" : "geldart_b.mu_f";
+        const ParamSet a = fluidized::settle_params(normal, c, g);
+        const ParamSet b = fluidized::settle_params(frictionless, c, g);
+        CHECK(a.real(key) == c.mu_f);
+        CHECK(b.real(key) == 0);
+        CHECK(a.to_toml() != b.to_toml());
+    }
+    auto sim = build("umf", "smoke", {"prepare.friction=frictionless"});
+    const auto& m = sim->world().get<dem::MaterialTable>();
+    CHECK(m.pair.at(0).mu_f == 0.1);
+    CHECK(m.wall.at(0).mu_f == 0.1);
+}
+
 // Why: a particle step just under the limit is allowed, so it must be stable in a real bed: the
 // settle-bed smoke (300 Geldart-B particles poured and settling) with a 10x stiffer spring
 // (k_n = 35 000 N/m, t_c = 3.4e-6 s) at dt = 0.99 t_c/10. Bounded: all particles finite and
