@@ -191,7 +191,7 @@ TEST_CASE("dem.stiffness_scale scales the springs and the allowed particle step"
 }
 
 // Why: prepare.friction=frictionless is the denser-packing preparation of the Geldart-A U_mf
-// (VALIDATION.md 1c: 12 000 particles settle to porosity 0.392 without friction, 0.4475 with
+// (VALIDATION.md 1d: 12 000 particles settle to porosity 0.392 without friction, 0.4475 with
 // it). It must reach the settling (mu_f = 0 in the settle-bed parameters, so also a bed cache
 // key of its own) and nothing else: the coupled stages keep the class's mu_f. The default
 // leaves the settle parameters as they were, so existing cached beds stay valid.
