@@ -68,6 +68,11 @@ std::size_t bed_count(const ParamSet& p, const ParticleClass& c, const Grid& g) 
 
 } // namespace
 
+bool settles_frictionless(const ParamSet& p, const ParticleClass& c) {
+    const std::string f = p.text("prepare.friction");
+    return f == "frictionless" || (f == "auto" && c.name == "geldart-a");
+}
+
 ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g) {
     const Scenario& settle = find_scenario("settle-bed");
     const double dt_p = p.real("run.dt") / double(p.integer("coupling.substeps"));
@@ -99,7 +104,7 @@ ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g)
         src.sets.push_back(cls + "k_n=" + real(c.k_n * k));
         src.sets.push_back(cls + "k_t=" + real(c.k_t * k));
     }
-    if (p.text("prepare.friction") == "frictionless")
+    if (settles_frictionless(p, c))
         src.sets.push_back(cls + "mu_f=0");
     return resolve_params(settle, src);
 }
@@ -245,11 +250,14 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
         real_param("prepare.min_time", 0.03, "s", 0, 100, "no rest check before this time"),
         real_param("prepare.ke_ratio", 1e-6, "-", 0, 1,
                    "at rest when kinetic energy per particle < ke_ratio x m g d"),
-        choice_param("prepare.friction", "class", {"class", "frictionless"},
+        choice_param("prepare.friction", "auto", {"auto", "class", "frictionless"},
                      "Coulomb friction while the poured bed settles. class: the class's mu_f "
                      "(SPEC.md §3); frictionless: mu_f = 0 (particles and walls) while settling "
                      "only, which packs the bed denser (the usual DEM way to a packing near "
-                     "random close packing); the coupled stages always use the class's mu_f"),
+                     "random close packing); auto: frictionless for geldart-a (with mu_f = 0.3 "
+                     "it settles to porosity 0.45 and U_mf +42 %; without, 0.39 and -2.5 %: "
+                     "VALIDATION.md 1c, 1d), class for geldart-b (0.397 with its mu_f = 0.1). "
+                     "The coupled stages always use the class's mu_f"),
         text_param("prepare.cache", "auto",
                    "folder of prepared-bed checkpoints (settled; fluidized for the bubble cases) "
                    "keyed by a hash of the parameters that make them: reused when present, "

@@ -193,25 +193,33 @@ TEST_CASE("dem.stiffness_scale scales the springs and the allowed particle step"
 // Why: prepare.friction=frictionless is the denser-packing preparation of the Geldart-A U_mf
 // (VALIDATION.md 1d: 12 000 particles settle to porosity 0.392 without friction, 0.4475 with
 // it). It must reach the settling (mu_f = 0 in the settle-bed parameters, so also a bed cache
-// key of its own) and nothing else: the coupled stages keep the class's mu_f. The default
-// leaves the settle parameters as they were, so existing cached beds stay valid.
+// key of its own) and nothing else: the coupled stages keep the class's mu_f. The default, auto,
+// is frictionless for Geldart A and the class's mu_f for Geldart B, whose settle parameters
+// (and cached beds) stay as they were.
 TEST_CASE("prepare.friction=frictionless reaches the settling only") {
     for (const std::string cls : {"geldart-b", "geldart-a"}) {
         const Scenario& umf = find_scenario("umf");
         ParamSources src;
         src.preset = "smoke";
-        src.sets = {"class=" + cls};
+        src.sets = {"class=" + cls, "prepare.friction=class"};
         const ParamSet normal = resolve_params(umf, src);
-        src.sets.push_back("prepare.friction=frictionless");
+        src.sets.back() = "prepare.friction=frictionless";
         const ParamSet frictionless = resolve_params(umf, src);
+        src.sets.pop_back();
+        const ParamSet automatic = resolve_params(umf, src);
+        CHECK(automatic.text("prepare.friction") == "auto");
         const auto& c = fluidized::particle_class(cls);
         const Grid g = fluidized::grid_from(normal);
         const std::string key = cls == "geldart-a" ? "geldart_a.mu_f" : "geldart_b.mu_f";
         const ParamSet a = fluidized::settle_params(normal, c, g);
         const ParamSet b = fluidized::settle_params(frictionless, c, g);
+        const ParamSet d = fluidized::settle_params(automatic, c, g);
         CHECK(a.real(key) == c.mu_f);
         CHECK(b.real(key) == 0);
         CHECK(a.to_toml() != b.to_toml());
+        // auto (the default): Geldart A settles without friction, Geldart B with its own; the
+        // settle parameters (and so the cache key) are exactly those of the explicit choice.
+        CHECK(d.to_toml() == (cls == "geldart-a" ? b : a).to_toml());
     }
     auto sim = build("umf", "smoke", {"prepare.friction=frictionless"});
     const auto& m = sim->world().get<dem::MaterialTable>();
