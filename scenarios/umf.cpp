@@ -310,9 +310,13 @@ Scenario umf_scenario() {
           {"grid.nx=5", "grid.ny=3", "grid.nz=30", "particles.count=1000",
            "prepare.max_time=0.06", "prepare.min_time=0.02", "umf.levels=0.10,0.16,0.20,0.24,0.30",
            "umf.hold=0.025", "umf.window=0.01", "output.interval=5e-3"}},
+         // Not the study: 12 000 Geldart-A particles in 4.8 mm x 0.6 mm (the study's depth),
+         // settled without friction (prepare.friction=auto) for 0.2 s: a bed without friction
+         // never meets the rest rule, it is still at ~2 % of m g d per particle then
+         // (VALIDATION.md 1d).
          {"geldart-a-quick",
           {"class=geldart-a", "grid.nx=12", "grid.ny=2", "grid.nz=30", "grid.hx=4e-4",
-           "grid.hy=3e-4", "grid.hz=4e-4", "particles.count=12000", "prepare.max_time=0.1",
+           "grid.hy=3e-4", "grid.hz=4e-4", "particles.count=12000", "prepare.max_time=0.2",
            "umf.levels=0.002,0.004,0.005,0.006,0.007,0.008,0.010", "umf.hold=0.04",
            "umf.window=0.02", "output.interval=5e-3"}}},
         build_umf,
