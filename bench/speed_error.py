@@ -18,6 +18,13 @@ kbe.csv is reused, so an interrupted table can be finished; a finished run elsew
 reference with --reference-dir (it is read, never run or overwritten). Variants may be run by
 separate invocations at the same time (--runs-only, one --variant each, same --out); a last
 invocation with all of them then only reads the runs and writes the table. Markdown goes to OUT/table.md.
+
+With --restart CKPT every run continues from one checkpoint (the class's fluidized bed at t0, from
+the prepare cache): the knobs then act on the injection and the rise only, from the same state.
+
+  bench/speed_error.py --scenario geldart-b-bubble --out runs/kbe-knobs \
+      --restart ~/.cache/fluidbed/geldart-b-bubble-fluidized-<key>.ckpt --set run.end_time=0.24 \
+      --variant drag10:coupling.drag_interval=10
 """
 import argparse
 import csv
@@ -122,7 +129,10 @@ def run(a, name, sets):
                  "remove it, or give an existing run with --reference-dir")
     else:
         cmd = [a.fluidbed, "run", a.scenario, "--out", out, "--overwrite", "--threads", str(a.threads)]
-        if a.preset:
+        if a.restart:
+            # The parameters are the checkpoint's; the variant's --set applies from its time on.
+            cmd += ["--restart", a.restart]
+        elif a.preset:
             cmd += ["--preset", a.preset]
         all_sets = list(a.set) + sets
         if all_sets:
@@ -157,6 +167,11 @@ def main():
     ap.add_argument("--variant", action="append", default=[], help="name:key=value,key=value")
     ap.add_argument("--runs-only", action="store_true", help="run the variants, make no table "
                     "(for invocations side by side; the reference may still be running)")
+    ap.add_argument("--restart", default="", help="start every run from this checkpoint (e.g. the "
+                    "class's cached fluidized bed at t0) instead of preparing it: the knobs then act "
+                    "from that state on, so every run shares the bed and the fluidization, and a "
+                    "knob that changes the settled bed's key does not re-settle it (--preset is "
+                    "ignored: the checkpoint holds the parameters)")
     ap.add_argument("--threshold", type=float, default=0.85)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="bench-speed-error")
@@ -198,7 +213,8 @@ def main():
     table += "".join("| " + " | ".join(r) + " |\n" for r in rows)
     print(table)
     with open(os.path.join(a.out, "table.md"), "w") as f:
-        f.write(f"`{a.scenario}`" + (f" --preset {a.preset}" if a.preset else "") +
+        f.write(f"`{a.scenario}`" + (f" --restart {a.restart}" if a.restart else
+                                      f" --preset {a.preset}" if a.preset else "") +
                 f", threshold {a.threshold}, {a.threads} threads; errors against the reference run.\n\n" + table)
 
 
