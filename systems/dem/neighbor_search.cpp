@@ -100,9 +100,10 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                             continue;
                         const double dx = ref(j, 0) - xi, dy = ref(j, 1) - yi,
                                      dz = ref(j, 2) - zi;
-                        const double cut = ri + 0.5 * diameter[j] + skin;
-                        if (dx * dx + dy * dy + dz * dz < cut * cut)
-                            emit(j);
+                        const double touch = ri + 0.5 * diameter[j];
+                        const double cut = touch + skin, d2 = dx * dx + dy * dy + dz * dz;
+                        if (d2 < cut * cut)
+                            emit(j, d2 < touch * touch);
                     }
                 }
     };
@@ -112,7 +113,7 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
         [&](std::size_t b, std::size_t e) {
             for (std::size_t i = b; i < e; ++i) {
                 std::uint32_t c = 0;
-                visit(i, [&](std::uint32_t) { ++c; });
+                visit(i, [&](std::uint32_t, bool) { ++c; });
                 nl.offset[i + 1] = c;
             }
         },
@@ -123,9 +124,17 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     parallel_for_blocks(
         n,
         [&](std::size_t b, std::size_t e) {
+            // Each row holds the pairs touching at the build first, then the others (each group
+            // in bin order). The contact loop branches on "touches" per entry; most contacts
+            // last many steps, so in this order its branch goes taken ... taken, not taken ...
+            // not taken along a row instead of at random, and a misprediction (which also
+            // discards the work of the following entries in flight) comes about once a row.
             for (std::size_t i = b; i < e; ++i) {
-                std::uint32_t* out = nl.index.data() + nl.offset[i];
-                visit(i, [&](std::uint32_t j) { *out++ = j; });
+                std::uint32_t* row = nl.index.data() + nl.offset[i];
+                std::uint32_t* front = row;
+                std::uint32_t* back = nl.index.data() + nl.offset[i + 1];
+                visit(i, [&](std::uint32_t j, bool touching) { *(touching ? front++ : --back) = j; });
+                std::reverse(front, nl.index.data() + nl.offset[i + 1]); // back to bin order
             }
         },
         1024);

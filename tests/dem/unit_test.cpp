@@ -16,7 +16,7 @@ using namespace fb;
 using namespace fb::test;
 
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
-// for a polydisperse bed.
+// for a polydisperse bed. Each row lists the pairs touching at the build first.
 TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
     const Domain dom{{0, 0, 0}, {0.004, 0.003, 0.005}};
     const std::size_t n = 600;
@@ -31,7 +31,7 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
     nl.skin = 1.2e-4;
     dem::build_neighbor_list(nl, r.w.particles().cspan<particle::Position>(),
                              r.w.particles().cspan<particle::Diameter>(), dom);
-    std::size_t expected = 0;
+    std::size_t expected = 0, touching_rows = 0;
     auto x = r.w.particles().cspan<particle::Position>();
     auto d = r.w.particles().cspan<particle::Diameter>();
     for (std::size_t i = 0; i < n; ++i) {
@@ -47,9 +47,22 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
         }
         expected += want.size();
         CHECK(got == want);
+        // The row's pairs touching at the build come first (the contact loop's branch order).
+        bool seen_apart = false;
+        for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e) {
+            const std::uint32_t j = nl.index[e];
+            double s = 0;
+            for (int k = 0; k < 3; ++k)
+                s += (x(i, k) - x(j, k)) * (x(i, k) - x(j, k));
+            const bool touching = s < 0.25 * (d[i] + d[j]) * (d[i] + d[j]);
+            CHECK_FALSE((touching && seen_apart));
+            seen_apart = seen_apart || !touching;
+            touching_rows += touching ? 1 : 0;
+        }
     }
     CHECK(nl.pairs() == expected);
-    CHECK(expected > n); // dense enough to mean something
+    CHECK(expected > n);        // dense enough to mean something
+    CHECK(touching_rows > n / 4); // and with touching pairs to order
 }
 
 // Why: the tangential spring must follow its contact when the particle arrays are reordered, and
