@@ -164,6 +164,14 @@ RunStatus Simulation::run(const RunOptions& opt) {
             fs::rename(latest, prev);
         write_checkpoint(latest.string());
     };
+    const std::int64_t resume_every = opt.resume_file.empty() ? 0 : every(opt.resume_interval);
+    auto write_resume = [&] {
+        if (opt.resume_file.empty())
+            return;
+        const std::string tmp = opt.resume_file + ".tmp";
+        write_checkpoint(tmp);
+        fs::rename(tmp, opt.resume_file);
+    };
 
     if (opt.restart.empty()) {
         sample();
@@ -186,6 +194,8 @@ RunStatus Simulation::run(const RunOptions& opt) {
                 write_outputs(dir.string(), true);
             if (ckpt_every && step_ % ckpt_every == 0)
                 checkpoint();
+            if (resume_every && step_ % resume_every == 0)
+                write_resume();
             const auto now = std::chrono::steady_clock::now();
             const double since = std::chrono::duration<double>(now - last_report).count();
             if (!opt.quiet && since >= opt.progress_seconds) {
@@ -201,6 +211,7 @@ RunStatus Simulation::run(const RunOptions& opt) {
             if (interrupt_flag().load()) {
                 spdlog::warn("interrupted at step {} (t = {} s): writing checkpoint", step_, time_);
                 status = RunStatus::interrupted;
+                write_resume();
                 break;
             }
             if (stop_requested_) {

@@ -25,6 +25,11 @@ struct RunOptions {
     bool serial = false;          // run every schedule on one thread, in order
     double progress_seconds = 5;  // wall-clock interval of the progress line
     bool quiet = false;
+    // A second checkpoint for a caller that keeps no run folder (the prepare stage's settling):
+    // written every resume_interval of simulated time and on Ctrl-C, each time replaced whole
+    // (written beside it, then renamed), so a run killed at any moment leaves the last one intact.
+    std::string resume_file;
+    double resume_interval = 0; // s of simulated time; 0: only on Ctrl-C
 };
 
 struct Probe {

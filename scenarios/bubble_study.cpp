@@ -127,7 +127,7 @@ std::vector<ParamSpec> case_params(const CaseDefaults& c) {
 // these share the fluidized bed at t0.
 bool acts_after_t0(const std::string& key) {
     for (const char* k : {"inject.velocity", "inject.duration", "run.end_time", "prepare.cache",
-                          "prepare.reuse",
+                          "prepare.reuse", "prepare.checkpoint_interval",
                           "species.diffusivity_factor", "bubbles.u_mf", "bubbles.eps_mf",
                           "fluidize.check_time", "bubbles.snapshot_times"})
         if (key == k)

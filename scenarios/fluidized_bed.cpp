@@ -140,15 +140,43 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
         }
     }
     if (!loaded) {
-        spdlog::info("prepare: settling {} particles without gas, at most {} s of simulated "
-                     "time (earlier when at rest){}",
-                     sim->world().particles().size(), p.real("prepare.max_time"),
-                     file.empty() ? "" : "; cached for the next run as " + file.string());
+        // A large bed settles for an hour: its progress is kept beside the cache entry, so an
+        // interrupted or killed prepare continues where it was. Restarts are bit-exact, so the
+        // cached bed is the one a straight settle gives.
         RunOptions opt;
         opt.progress_seconds = 30; // a large bed settles for minutes: show that it is moving
+        const fs::path partial = file.empty() ? fs::path{} : fs::path(file.string() + ".partial");
+        if (!partial.empty()) {
+            fs::create_directories(partial.parent_path());
+            opt.resume_file = partial.string();
+            opt.resume_interval = p.real("prepare.checkpoint_interval");
+        }
+        if (!partial.empty() && fs::exists(partial)) {
+            try {
+                sim->load_checkpoint(partial.string());
+                spdlog::info("prepare: continuing the settling of {} particles from t = {:.4f} s "
+                             "({})",
+                             sim->world().particles().size(), sim->time(), partial.string());
+            } catch (const CheckpointError& e) {
+                spdlog::warn("prepare: the unfinished settling {} cannot be read ({}); settling "
+                             "anew",
+                             partial.string(), e.what());
+                sim = settle.build(sp);
+            }
+        }
+        if (sim->time() == 0)
+            spdlog::info("prepare: settling {} particles without gas, at most {} s of simulated "
+                         "time (earlier when at rest){}",
+                         sim->world().particles().size(), p.real("prepare.max_time"),
+                         file.empty() ? "" : "; cached for the next run as " + file.string());
         if (sim->run(opt) == RunStatus::interrupted)
-            throw Interrupted("interrupted while settling the bed (prepare): nothing was cached "
-                              "or checkpointed; run again to start over");
+            throw Interrupted(partial.empty()
+                                  ? "interrupted while settling the bed (prepare): nothing was "
+                                    "cached (prepare.cache=none); run again to start over"
+                                  : fmt::format("interrupted while settling the bed (prepare) "
+                                                "at t = {:.4f} s; run the same command again "
+                                                "to continue from {}",
+                                                sim->time(), partial.string()));
         const BedStats b = bed_stats(sim->world());
         spdlog::info("prepare: bed of {} particles settled in {:.4f} s: height {:.5f} m, porosity "
                      "{:.4f}, kinetic energy per particle {:.3e} J",
@@ -158,6 +186,7 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
             fs::create_directories(file.parent_path());
             sim->write_checkpoint(file.string());
             spdlog::info("prepare: settled bed cached as {}", file.string());
+            fs::remove(partial);
         }
     }
     copy_particle_state(sim->world(), w);
@@ -263,6 +292,10 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
                    "keyed by a hash of the parameters that make them: reused when present, "
                    "written when not. auto: $FLUIDBED_CACHE, else $XDG_CACHE_HOME/fluidbed, else "
                    "~/.cache/fluidbed; none: prepare every time"),
+        real_param("prepare.checkpoint_interval", 0.01, "s", 1e-5, 100,
+                   "simulated time between checkpoints of an unfinished settling (kept beside the "
+                   "cache entry as <entry>.partial; the next run continues from it; it is also "
+                   "written on Ctrl-C)"),
         choice_param("prepare.reuse", "same-build", {"same-build", "any-build"},
                      "which builds may reuse a cached bed. same-build: only the executable that "
                      "made it (its hash is in the key). any-build: any build that can read the "

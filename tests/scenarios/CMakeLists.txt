@@ -20,6 +20,8 @@ add_test(NAME cli_prepare_cache COMMAND ${CMAKE_COMMAND} -DFB=${fb_cli} -P ${CMA
 set_tests_properties(cli_prepare_cache PROPERTIES LABELS scenario)
 add_test(NAME cli_prepare_reuse COMMAND ${CMAKE_COMMAND} -DFB=${fb_cli} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_prepare_reuse.cmake)
 set_tests_properties(cli_prepare_reuse PROPERTIES LABELS scenario)
+add_test(NAME cli_prepare_resume COMMAND ${CMAKE_COMMAND} -DFB=${fb_cli} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_prepare_resume.cmake)
+set_tests_properties(cli_prepare_resume PROPERTIES LABELS scenario)
 # graph shows the composition without making the initial state (no settling).
 add_test(NAME cli_graph_no_prepare COMMAND ${fb_cli} graph geldart-b-bubble --preset smoke --set prepare.cache=none)
 set_tests_properties(cli_graph_no_prepare PROPERTIES LABELS unit PASS_REGULAR_EXPRESSION "digraph"
