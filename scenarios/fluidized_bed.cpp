@@ -66,12 +66,15 @@ std::size_t bed_count(const ParamSet& p, const ParticleClass& c, const Grid& g) 
                                                  (g.n[1] * g.h[1]) / (c.ref_width * c.ref_depth)));
 }
 
-} // namespace
-
+// Whether the prepare stage settles the poured bed with mu_f = 0: prepare.friction =
+// frictionless, or auto for the Geldart-A class (its friction-settled bed is far looser than the
+// paper's, whose U_mf is Ergun's at eps_mf = 0.40; VALIDATION.md 1c, 1d).
 bool settles_frictionless(const ParamSet& p, const ParticleClass& c) {
     const std::string f = p.text("prepare.friction");
     return f == "frictionless" || (f == "auto" && c.name == "geldart-a");
 }
+
+} // namespace
 
 ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g) {
     const Scenario& settle = find_scenario("settle-bed");

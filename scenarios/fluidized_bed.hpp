@@ -101,11 +101,6 @@ struct CoupledOptions {
 // The grid of a coupled scene from its grid.* parameters.
 [[nodiscard]] Grid grid_from(const ParamSet& p);
 
-// Whether the prepare stage settles the poured bed with mu_f = 0: prepare.friction =
-// frictionless, or auto for the Geldart-A class (its friction-settled bed is far looser than the
-// paper's, whose U_mf is Ergun's at eps_mf = 0.40; VALIDATION.md 1c, 1d).
-[[nodiscard]] bool settles_frictionless(const ParamSet& p, const ParticleClass& c);
-
 // The settle-bed parameters of the prepare stage: the same particles in the same box, at the
 // particle step, with the prepare.* limits, dem.stiffness_scale and prepare.friction applied.
 [[nodiscard]] ParamSet settle_params(const ParamSet& p, const ParticleClass& c, const Grid& g);
