@@ -82,10 +82,14 @@ struct Walls {
 // the last build are the particle column ReferencePosition; a list is always built from it, so a
 // restart or a re-sort rebuilds exactly the list the uninterrupted run holds.
 //
-// rev_offset / rev_pos is the transpose: the entries whose partner is j get the slots
-// rev_offset[j] .. rev_offset[j+1] (in increasing e), and rev_pos[e] is the slot of entry e, so a
-// particle can gather the reactions of the pairs it does not own from consecutive slots, in a
-// fixed order.
+// The rows are cut into contact blocks of `block` consecutive owners (a function of the particle
+// count alone, so the same for any thread count): the contact loop writes the reaction of a pair
+// whose partner lies in the owner's block straight into the partner's accumulator, and only the
+// pairs that cross into a later block go through a buffer. rev_offset / rev_pos is the transpose
+// of those crossing entries: the ones whose partner is j get the slots rev_offset[j] ..
+// rev_offset[j+1] (in increasing e), rev_pos[e] is the slot of entry e (no_slot for an entry
+// inside its block), so a particle gathers the reactions of the crossing pairs from consecutive
+// slots, in a fixed order.
 // near_wall lists (in increasing order) the particles whose centre was within r + skin of a
 // present wall at the build, or that touched a wall: only they can touch a wall before the next
 // build (each moves less than skin/2).
@@ -94,8 +98,10 @@ struct NeighborList {
     double skin = 0;                    // [m]
     std::vector<std::uint32_t> offset;  // n + 1
     std::vector<std::uint32_t> index;   // partner of entry e (> its owner)
-    std::vector<std::uint32_t> rev_offset; // n + 1
-    std::vector<std::uint32_t> rev_pos;    // slot of entry e in the partner-grouped order
+    static constexpr std::uint32_t no_slot = 0xffffffffu;
+    std::uint32_t block = 1;               // owners per contact block
+    std::vector<std::uint32_t> rev_offset; // n + 1, crossing entries only
+    std::vector<std::uint32_t> rev_pos;    // slot of a crossing entry e in partner order, or no_slot
     std::vector<std::uint32_t> near_wall;  // particles that may touch a wall
     std::uint64_t generation = 0;  // builds so far in this process (aligns the contact history)
     bool valid = false;          // list matches ReferencePosition and the particle order

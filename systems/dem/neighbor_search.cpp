@@ -42,6 +42,11 @@ std::array<int, 3> BinGrid::bin3(double x, double y, double z) const noexcept {
     return b;
 }
 
+std::uint32_t contact_block(std::size_t n) noexcept {
+    const std::size_t b = std::max<std::size_t>(2048, (n + 31) / 32);
+    return static_cast<std::uint32_t>(std::min<std::size_t>(b, 0x7fffffff));
+}
+
 double max_displacement2(FieldSpan<const double, 3> x, FieldSpan<const double, 3> ref) {
     const std::size_t n = x.size();
     auto block = [&](const tbb::blocked_range<std::size_t>& r, double m) {
@@ -138,17 +143,25 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
             }
         },
         1024);
-    // Transpose: the entries that name partner j get consecutive slots, in increasing e.
+    // Transpose of the entries that cross out of their owner's contact block: those that name
+    // partner j get consecutive slots, in increasing e.
+    nl.block = contact_block(n);
+    const std::uint32_t blk = nl.block;
+    auto crosses = [&](std::size_t i, std::uint32_t j) { return j / blk != i / blk; };
     nl.rev_offset.assign(n + 1, 0);
-    for (const std::uint32_t j : nl.index)
-        ++nl.rev_offset[j + 1];
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e)
+            if (crosses(i, nl.index[e]))
+                ++nl.rev_offset[nl.index[e] + 1];
     for (std::size_t i = 0; i < n; ++i)
         nl.rev_offset[i + 1] += nl.rev_offset[i];
-    nl.rev_pos.resize(nl.index.size());
+    nl.rev_pos.assign(nl.index.size(), NeighborList::no_slot);
     {
         std::vector<std::uint32_t> fill(nl.rev_offset.begin(), nl.rev_offset.end() - 1);
-        for (std::size_t e = 0; e < nl.index.size(); ++e)
-            nl.rev_pos[e] = fill[nl.index[e]]++;
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e)
+                if (crosses(i, nl.index[e]))
+                    nl.rev_pos[e] = fill[nl.index[e]]++;
     }
     // Particles that can reach a wall before the next build (or still hold a wall spring).
     nl.near_wall.clear();

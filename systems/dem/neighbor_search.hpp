@@ -48,6 +48,12 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                          FieldSpan<const double, 1> diameter, const Domain& dom,
                          const Walls* walls = nullptr, const std::uint8_t* wall_mask = nullptr);
 
+// Owners per contact block (NeighborList::block) for n particles: a function of n alone, so the
+// blocks, and with them the order of every force sum, are the same for any thread count. Large
+// enough that few pairs cross a block boundary after the spatial sort (a block spans several
+// layers of bins), small enough that there are ~32 blocks to share between threads.
+[[nodiscard]] std::uint32_t contact_block(std::size_t n) noexcept;
+
 // The largest |x_i - ref_i|^2 [m^2] (a maximum: independent of the reduction order).
 [[nodiscard]] double max_displacement2(FieldSpan<const double, 3> x,
                                        FieldSpan<const double, 3> ref);

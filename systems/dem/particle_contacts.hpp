@@ -2,18 +2,23 @@
 // Particle-particle contact forces and torques, for any ContactLaw, over the half Verlet list.
 //
 // Each pair is evaluated once, by its owner (the smaller index), in two passes that are both
-// race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order):
-//   1. over owners i (parallel): for each list entry e = (i, j) evaluate the law, keep the spring
-//      of entry e in place (ContactHistory is aligned with the list), store the pair's force F_e
-//      on i and c_e = n x F_t,e in slot rev_pos[e] of a buffer grouped by partner, and sum the
-//      owned entries into i's force and torque accumulators;
-//   2. over partners j (parallel): add the reactions -F_e and c_e of j's consecutive slots (in
-//      increasing e: the list's transpose), and scale the torque by r_j.
-// A slot holds zeros while its pair does not touch (zeroed at each list build and when a contact
-// ends), so pass 2 sums its slots without a test, reading the buffer in order; pass 1 scatters
-// its writes, which cost less than scattered reads (A/B on the 72 500-particle B bed: 0.91 of
-// the CPU time of a per-entry buffer gathered through the transpose, where pass 2 was 18 % of
-// the samples).
+// race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order). The
+// owners are cut into contact blocks of NeighborList::block consecutive rows (a function of the
+// particle count alone):
+//   1. over blocks (parallel), rows i of the block in order: for each list entry e = (i, j)
+//      evaluate the law, keep the spring of entry e in place (ContactHistory is aligned with the
+//      list), add the pair's force F_e and c_e = n x F_t,e to i's sums and the reactions -F_e and
+//      c_e to j's accumulators when j is in the same block (only that block's task writes them);
+//      a pair that crosses into a later block stores F_e and c_e in slot rev_pos[e] of a buffer
+//      grouped by partner instead;
+//   2. over partners j (parallel): add the reactions of j's crossing slots (in increasing e: the
+//      transpose of the crossing entries), and scale the torque by r_j.
+// So every accumulator is summed in one fixed order: reactions from the earlier rows of its
+// block, then its own pairs, then the crossing reactions. After the spatial sort a block spans
+// several layers of bins and few pairs cross (direct reactions against a slot for every pair:
+// 0.82 of the contact time and 0.86 of the whole-process CPU time, 12 MB less, on the
+// 72 500-particle B bed, 1 thread). A slot holds zeros while its pair does not touch (zeroed at
+// each list build and when a contact ends), so pass 2 sums its slots without a test.
 // Newton's third law holds exactly (the reaction is the negated value). The torque on a from a
 // contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
 //   T_i = r_i sum over contacts of n x F_t                                         [N m]
@@ -70,7 +75,7 @@ public:
             hist.align(nl.offset, nl.index, nl.generation);
         }
         if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
-            pair_.assign(6 * nl.index.size(), 0.0);
+            pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
         }
         const double dt = ctx.dt;
@@ -91,7 +96,8 @@ public:
 
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
-        auto owners = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+        // One contact block [begin, end): only the accumulators of its own rows are written.
+        auto owners = [&](std::size_t begin, std::size_t end, ContactStats acc) {
             // Every pointer the loop uses is a local of this call. Captured by reference, each
             // was reloaded from memory after every store through `touching` (a uint8_t store may
             // alias anything): several dependent loads per list entry. (A/B on the 72 500-particle
@@ -113,7 +119,11 @@ public:
             std::uint8_t* const tch = touching;
             double* const buf = pf;
             const double h = dt;
-            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            for (int k = 0; k < 3; ++k) {
+                std::fill(fp[k] + begin, fp[k] + end, 0.0);
+                std::fill(tp[k] + begin, tp[k] + end, 0.0);
+            }
+            for (std::size_t i = begin; i != end; ++i) {
                 const Vec3 xi{x0[i], x1[i], x2[i]};
                 const Vec3 vi{u0[i], u1[i], u2[i]};
                 const Vec3 wi{w0[i], w1[i], w2[i]};
@@ -132,7 +142,8 @@ public:
                         if (tch[e]) { // the contact ended: its spring resets
                             s_e[0] = s_e[1] = s_e[2] = 0.0;
                             tch[e] = 0;
-                            std::fill(buf + 6 * sl[e], buf + 6 * sl[e] + 6, 0.0);
+                            if (sl[e] != NeighborList::no_slot)
+                                std::fill(buf + 6 * sl[e], buf + 6 * sl[e] + 6, 0.0);
                         }
                         continue;
                     }
@@ -150,13 +161,22 @@ public:
                     s_e[2] = s.z;
                     tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
-                    double* q = buf + 6 * sl[e];
-                    q[0] = res.force.x;
-                    q[1] = res.force.y;
-                    q[2] = res.force.z;
-                    q[3] = c.x;
-                    q[4] = c.y;
-                    q[5] = c.z;
+                    if (j < end) { // the partner is in this block: its reaction goes in directly
+                        f0[j] -= res.force.x;
+                        f1[j] -= res.force.y;
+                        f2[j] -= res.force.z;
+                        t0[j] += c.x;
+                        t1[j] += c.y;
+                        t2[j] += c.z;
+                    } else {
+                        double* q = buf + 6 * sl[e];
+                        q[0] = res.force.x;
+                        q[1] = res.force.y;
+                        q[2] = res.force.z;
+                        q[3] = c.x;
+                        q[4] = c.y;
+                        q[5] = c.z;
+                    }
                     fi += res.force;
                     ci += c;
                     acc.max_overlap_ratio =
@@ -164,13 +184,13 @@ public:
                     ++acc.contacts;
                     acc.sliding += res.sliding ? 1 : 0;
                 }
-                // Only row i of the accumulators is written here, and only by this iteration.
-                f0[i] = fi.x;
-                f1[i] = fi.y;
-                f2[i] = fi.z;
-                t0[i] = ci.x;
-                t1[i] = ci.y;
-                t2[i] = ci.z;
+                // Row i already holds the reactions of the earlier rows of its block.
+                f0[i] += fi.x;
+                f1[i] += fi.y;
+                f2[i] += fi.z;
+                t0[i] += ci.x;
+                t1[i] += ci.y;
+                t2[i] += ci.z;
             }
             return acc;
         };
@@ -195,28 +215,36 @@ public:
         };
         // Maxima and integer counts: the reduction order cannot change the result.
         auto& stats = v.template get<ParticleContactStats>();
-        constexpr std::size_t grain = 1024;
-        if (n <= grain) { // one block: skip the task machinery (tests, tiny scenes)
-            static_cast<ContactStats&>(stats) =
-                owners(tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{});
+        const std::size_t block = nl.block;
+        const std::size_t blocks = (n + block - 1) / block;
+        auto block_range = [&](std::size_t b, ContactStats acc) {
+            return owners(b * block, std::min(n, (b + 1) * block), acc);
+        };
+        if (blocks <= 1) { // one block: skip the task machinery (tests, tiny scenes)
+            static_cast<ContactStats&>(stats) = block_range(0, ContactStats{});
             partners(0, n);
             return;
         }
         static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
-            tbb::blocked_range<std::size_t>(0, n, grain), ContactStats{}, owners,
+            tbb::blocked_range<std::size_t>(0, blocks, 1), ContactStats{},
+            [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+                for (std::size_t b = r.begin(); b != r.end(); ++b)
+                    acc = block_range(b, acc);
+                return acc;
+            },
             [](ContactStats a, const ContactStats& b) {
                 a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
                 a.contacts += b.contacts;
                 a.sliding += b.sliding;
                 return a;
             });
-        parallel_for_blocks(n, partners, grain);
+        parallel_for_blocks(n, partners, 1024);
     }
 
 private:
     std::size_t count_;
     std::vector<Law> laws_;
-    std::vector<double> pair_; // per list slot: F on the owner (3), n x F_t (3)
+    std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
 
