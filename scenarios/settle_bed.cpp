@@ -234,7 +234,11 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
     mat.mu_f = p.real(k + "mu_f");
     dem::DemSetup ds;
     ds.materials = dem::MaterialTable::single(mat);
-    ds.walls.present = {true, true, true, true, true, false}; // open top
+    // A closed box: there is no gas and no outlet here, and a pour that nearly fills the box (a
+    // short domain, as in a quick preset) kicks some of its top layer upwards while it packs
+    // (e_n 0.95 for Geldart A: 45 000 particles poured to 1.4 mm below the top of an 18 mm box
+    // lost one through the open top at t = 0.064 s). The lid touches nothing once the bed is down.
+    ds.walls.present = {true, true, true, true, true, true};
     ds.overlap_limit = p.real("dem.overlap_limit");
     if (lammps_file.empty()) {
         ds.skin = p.real("dem.skin") * bed.d_max;
@@ -242,7 +246,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
         build_layered_bed(w, dom, bed, n_param > 0 ? "particles.count" : k + "count");
     } else {
         // The file's own sizes replace the class's: the skin, the safety check and the rest
-        // criterion use them. The scene's walls stay those of the box (five, open top).
+        // criterion use them. The scene's walls stay those of the box (all six).
         bed.d_min = 1e300;
         bed.d_max = 0;
         double d_sum = 0, rho_min = 1e300;

@@ -55,6 +55,25 @@ TEST_CASE("the rest criterion stops the run at the first check once met") {
     CHECK(sim->step_index() == 1000);
 }
 
+// Why: settle-bed has no gas and no outlet, so its box is closed. A pour that fills a short box,
+// started at 0.5 m/s (its top layer reaches the lid within 1 ms), keeps every particle inside
+// and ends as a bed, where an open top lost the fastest ones (a PhysicsError from the guard).
+TEST_CASE("a pour that fills its box stays inside: the settling box has a lid") {
+    auto sim = build({"particles.count=80", "box.width=0.004", "box.depth=0.002",
+                      "box.height=0.0035", "bed.speed=0.5", "settle.min_time=1000",
+                      "run.end_time=0.02"});
+    RunOptions o;
+    o.quiet = true;
+    CHECK(sim->run(o) == RunStatus::finished);
+    const auto x = sim->world().span<particle::Position>();
+    const auto& dom = sim->world().get<Domain>();
+    double top = 0;
+    for (std::size_t i = 0; i < x.size(); ++i)
+        top = std::max(top, x(i, 2));
+    CHECK(x.size() == 80);
+    CHECK(top < dom.hi[2]);
+}
+
 // Why: bed height and porosity of a known arrangement: a simple-cubic lattice of touching spheres
 // has porosity 1 - pi/6 = 0.4764 and height = layers x d.
 TEST_CASE("bed_stats of a cubic lattice") {
