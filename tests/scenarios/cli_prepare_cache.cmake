@@ -2,7 +2,8 @@
 # bed and writes the settled and the fluidized (t0) checkpoints; a second run loads the fluidized
 # bed and must end bit-identical to the first (the final VTK snapshots of cells and particles);
 # a third case with another injection velocity must reuse the same fluidized bed. Then a run with
-# prepare.cache=none must neither read nor write the cache.
+# prepare.cache=none must neither read nor write the cache. A settling that ends at prepare.max_time
+# short of rest says so (the smoke bed is still falling at 0.03 s); one that reaches rest does not.
 set(dir ${CMAKE_CURRENT_BINARY_DIR}/cli_prepare_cache)
 file(REMOVE_RECURSE ${dir})
 set(ENV{FLUIDBED_CACHE} ${dir}/cache)
@@ -38,4 +39,13 @@ execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_t
                         --out ${dir}/none RESULT_VARIABLE rc ERROR_VARIABLE log)
 if(NOT rc EQUAL 0 OR log MATCHES "cached as|loaded from" OR EXISTS ${dir}/cache)
   message(FATAL_ERROR "prepare.cache=none touched the cache (rc ${rc}):\n${log}")
+endif()
+if(NOT log MATCHES "not at rest at prepare.max_time")
+  message(FATAL_ERROR "the smoke bed, still falling at prepare.max_time, was not reported as such:\n${log}")
+endif()
+execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_time=0.002
+                        --set prepare.ke_ratio=1 --set prepare.min_time=0.001
+                        --out ${dir}/rest RESULT_VARIABLE rc ERROR_VARIABLE log)
+if(NOT rc EQUAL 0 OR log MATCHES "not at rest" OR NOT log MATCHES "at rest at t =")
+  message(FATAL_ERROR "a settling stopped at rest (prepare.ke_ratio=1) was reported wrongly (rc ${rc}):\n${log}")
 endif()
