@@ -148,3 +148,87 @@ TEST_CASE("the law gives exactly opposite forces from the two sides of a contact
     CHECK(s_a.x == -s_b.x);
     CHECK(s_a.z == -s_b.z);
 }
+
+// Why: the contact loop adds a pair's reaction straight into the partner when both are in one
+// contact block and through the slot buffer when the pair crosses into a later block; a reaction
+// lost or counted twice on either path breaks Newton's third law. Against a brute-force O(N^2)
+// evaluation of the same law for every touching pair, on a bed of three blocks, after one step
+// from zero springs: forces and torques per particle agree to round-off (the two sum in
+// different orders: ~10 terms of |F| each, 1e-15 relative apiece; bound 1e-12 of the largest).
+TEST_CASE("contact forces over several contact blocks equal a brute-force pair sum") {
+    const std::size_t nx = 18, ny = 18, nz = 16, n = nx * ny * nz; // 5184: blocks of 2048
+    const double d = 5e-4, pitch = 0.9985 * d, dt = 1e-6;
+    Domain dom;
+    dom.lo = {-0.05, -0.05, -0.05};
+    dom.hi = {0.05, 0.05, 0.05};
+    Rig r(geldart_b_material(), n, dt, {false, false, false, false, false, false}, {0, 0, 0}, dom,
+          1e-4);
+    std::mt19937_64 g(3);
+    std::uniform_real_distribution<double> jit(-1e-6, 1e-6), vel(-0.02, 0.02), spin(-50, 50);
+    std::size_t i = 0;
+    for (std::size_t kz = 0; kz < nz; ++kz)
+        for (std::size_t ky = 0; ky < ny; ++ky)
+            for (std::size_t kx = 0; kx < nx; ++kx, ++i)
+                r.set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
+                          double(kz) * pitch + jit(g)},
+                      {vel(g), vel(g), vel(g)}, d * (1 + 0.02 * jit(g) / 1e-6), 2525,
+                      {spin(g), spin(g), spin(g)});
+    r.build();
+    // The state the contact loop sees: the half kick is zero (no force yet, no gravity), so the
+    // velocities are these and the positions move by v dt.
+    std::vector<std::array<double, 3>> v0(n), w0(n);
+    for (std::size_t q = 0; q < n; ++q) {
+        v0[q] = r.v(q);
+        w0[q] = r.om(q);
+    }
+    r.step();
+    const auto& nl = r.w.get<dem::NeighborList>();
+    REQUIRE(nl.block == 2048);
+    REQUIRE(nl.rev_offset.back() > 100); // pairs that cross a block boundary
+    const contact::LinearSpringDashpot law(geldart_b_material());
+    auto dia = r.w.span<particle::Diameter>();
+    auto mass = r.w.span<particle::Mass>();
+    std::vector<dem::Vec3> f(n), t(n);
+    std::int64_t touching = 0;
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = a + 1; b < n; ++b) {
+            const auto xa = r.x(a), xb = r.x(b);
+            const dem::Vec3 dx{xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+            const double ra = 0.5 * dia[a], rb = 0.5 * dia[b], dist = std::sqrt(dot(dx, dx));
+            if (dist >= ra + rb)
+                continue;
+            ++touching;
+            const dem::Vec3 nrm = (1 / dist) * dx;
+            const dem::Vec3 va{v0[a][0], v0[a][1], v0[a][2]}, vb{v0[b][0], v0[b][1], v0[b][2]};
+            const dem::Vec3 wa{w0[a][0], w0[a][1], w0[a][2]}, wb{w0[b][0], w0[b][1], w0[b][2]};
+            dem::Vec3 s{};
+            const auto res = law.evaluate(
+                {ra + rb - dist, nrm, (va - vb) + cross(ra * wa + rb * wb, nrm),
+                 1 / (1 / mass[a] + 1 / mass[b])},
+                s, dt);
+            const dem::Vec3 c = cross(nrm, res.tangential);
+            f[a] += res.force;
+            f[b] -= res.force;
+            t[a] += ra * c;
+            t[b] += rb * c;
+        }
+    CHECK(touching == r.pp_contacts());
+    CHECK(touching > std::int64_t(n)); // a dense bed: ~1.6 contacts per particle
+    auto fc = r.w.span<particle::ContactForce>();
+    auto tc = r.w.span<particle::ContactTorque>();
+    double f_max = 0, t_max = 0, df = 0, dtq = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+        const dem::Vec3 fk{fc(q, 0), fc(q, 1), fc(q, 2)}, tk{tc(q, 0), tc(q, 1), tc(q, 2)};
+        f_max = std::max(f_max, std::sqrt(dot(f[q], f[q])));
+        t_max = std::max(t_max, std::sqrt(dot(t[q], t[q])));
+        const dem::Vec3 ef = fk - f[q], et = tk - t[q];
+        df = std::max(df, std::sqrt(dot(ef, ef)));
+        dtq = std::max(dtq, std::sqrt(dot(et, et)));
+    }
+    MESSAGE("largest difference: force " << df / f_max << ", torque " << dtq / t_max
+                                         << " of the largest; " << touching << " contacts, "
+                                         << nl.rev_offset.back() << " list entries cross a block");
+    CHECK(t_max > 0);
+    CHECK(df <= 1e-12 * f_max);
+    CHECK(dtq <= 1e-12 * t_max);
+}
