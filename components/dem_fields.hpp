@@ -70,9 +70,12 @@ struct MaterialTable {
 };
 
 // Which of the six box walls exist; the planes are the Domain faces. Order: -x, +x, -y, +y, -z, +z.
+// A frictionless wall takes its particle contacts with mu_f = 0 (normal spring and dashpot only,
+// no tangential force): the particle counterpart of a free-slip gas wall.
 struct Walls {
     static constexpr std::string_view name = "dem_walls";
     std::array<bool, 6> present{true, true, true, true, true, false};
+    std::array<bool, 6> frictionless{};
 };
 
 // Half Verlet list in CSR form: each pair is listed once, in the row of its smaller index. The

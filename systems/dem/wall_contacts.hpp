@@ -5,6 +5,7 @@
 //   v_rel = v + w x (r n),  m_ab = m.
 // Each particle keeps one tangential spring per wall (WallSpring, a particle column, so sorting
 // and checkpoints carry it); it is zeroed when the particle leaves the wall.
+// A wall marked Walls::frictionless uses the particle's wall law with mu_f = 0.
 // Only the particles of NeighborList::near_wall are visited (those that can reach a wall before
 // the next list build); the others hold a zero wall force and torque, set once per list build.
 #include "components/dem_fields.hpp"
@@ -33,8 +34,12 @@ public:
                           particle::WallTorque>;
 
     explicit WallContacts(const MaterialTable& t) {
-        for (const auto& m : t.wall)
+        for (const auto& m : t.wall) {
             laws_.emplace_back(m);
+            ContactMaterial slip = m;
+            slip.mu_f = 0;
+            slip_laws_.emplace_back(slip);
+        }
     }
 
     template <class V>
@@ -95,7 +100,8 @@ public:
                     const Vec3 wi{w(i, 0), w(i, 1), w(i, 2)};
                     contact::Pair p{delta, nrm, vi + cross(wi, ri * nrm), m[i]};
                     Vec3 s{s0[i], s1[i], s2[i]};
-                    const contact::Result res = laws_[mat[i]].evaluate(p, s, dt);
+                    const Law& law = (walls.frictionless[wall] ? slip_laws_ : laws_)[mat[i]];
+                    const contact::Result res = law.evaluate(p, s, dt);
                     s0[i] = s.x;
                     s1[i] = s.y;
                     s2[i] = s.z;
@@ -135,6 +141,7 @@ public:
 
 private:
     std::vector<Law> laws_;
+    std::vector<Law> slip_laws_; // the same with mu_f = 0, for Walls::frictionless
     std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
     std::size_t size_ = 0;
 };

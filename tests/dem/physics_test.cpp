@@ -194,6 +194,31 @@ TEST_CASE("a sphere released sliding on a plane rolls without slip at t = 2 v0 /
     CHECK(r.v(0)[0] - r_p * r.om(0)[1] == doctest::Approx(0).epsilon(1e-3 * v0));
 }
 
+// Why: a frictionless wall (Walls::frictionless, dem.front_back_walls=frictionless) takes no
+// tangential force: the sphere of the test above keeps sliding at v0 without spinning up, while the
+// same plane with friction has brought it to rolling at 5/7 v0 by then.
+TEST_CASE("a sphere sliding on a frictionless wall keeps its speed and does not spin") {
+    const double d = 5e-4, rho = 2525, r_p = 0.5 * d, g = 9.81;
+    dem::ContactMaterial m = geldart_b_material();
+    m.mu_f = 0.3;
+    const double mass = sphere_mass(d, rho);
+    Rig r(m, 1, 1e-6, floor_only, {0, 0, -g}, big, 0.2 * d);
+    r.w.get<dem::Walls>().frictionless[4] = true;
+    const double v0 = 0.1;
+    r.set(0, {0, 0, r_p - mass * g / m.k_n}, {v0, 0, 0}, d, rho);
+    r.build();
+    std::int64_t touching = 0;
+    for (int s = 0; s < 6000; ++s) { // 6 ms: past t_roll = 4.9 ms of the plane with friction
+        r.step();
+        touching += r.wall_contacts();
+    }
+    CHECK(touching == 6000); // in contact with the plane throughout
+    // No tangential force at all: the x velocity and the spin are untouched (exactly: the normal
+    // force has no x component and the torque is r n x 0).
+    CHECK(r.v(0)[0] == v0);
+    CHECK(r.om(0)[1] == 0);
+}
+
 // Why: the static overlap under load is what the stiffness choice (overlap < 1 % d_p) is about;
 // the column carries the weight of the particles above each contact.
 TEST_CASE("static column: overlaps equal the accumulated load j m g / k_n") {
