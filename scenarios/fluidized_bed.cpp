@@ -318,12 +318,14 @@ std::vector<ParamSpec> bed_params(const ParticleClass& cls, const Grid& g) {
                   "gas steps between spatial sorts of the particles (0: never)"),
         real_param("dem.overlap_limit", 0.05, "-", 1e-4, 0.5,
                    "stop with a PhysicsError when overlap / d_p exceeds this"),
-        choice_param("dem.front_back_walls", "friction", {"friction", "frictionless"},
+        choice_param("dem.front_back_walls", "auto", {"auto", "friction", "frictionless"},
                      "particle contacts with the front and back walls (y) in the coupled stages. "
                      "friction: the class's mu_f, as every wall; frictionless: mu_f = 0 there, "
-                     "the particle counterpart of free-slip gas walls. A bed 6 particles deep "
-                     "(Geldart A) is otherwise carried partly by the friction of those walls "
-                     "(VALIDATION.md 1d, 2d)"),
+                     "the particle counterpart of free-slip gas walls; auto: as the gas walls "
+                     "there, frictionless where the scene's gas has free-slip front and back "
+                     "walls (the Geldart-A bubble cases, SPEC.md §3), friction elsewhere. A bed "
+                     "6 particles deep (Geldart A) with friction there is held by it at U_mb "
+                     "(dp 1.58 W/A, not fluidized; VALIDATION.md 2d)"),
         real_param("dem.stiffness_scale", 1, "-", 1e-4, 100,
                    "factor on the class's spring stiffnesses k_n and k_t (restitution and friction "
                    "kept). Below 1 it is the soft-particle approximation: the collision time grows "
@@ -459,7 +461,8 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     dem::DemSetup ds;
     ds.materials = dem::MaterialTable::single(mat);
     ds.walls.present = {true, true, true, true, true, false}; // open top (the gas outlet)
-    if (p.str("dem.front_back_walls") == "frictionless")
+    const std::string fb_walls = p.str("dem.front_back_walls");
+    if (fb_walls == "frictionless" || (fb_walls == "auto" && o.free_slip_front_back))
         ds.walls.frictionless[2] = ds.walls.frictionless[3] = true;
     ds.skin = p.real("dem.skin") * c.d_max;
     ds.overlap_limit = p.real("dem.overlap_limit");
