@@ -187,8 +187,8 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                      b.ke_per_particle);
         // The settling ends at rest or at prepare.max_time; say which, since a bed still moving
         // (its top still falling: a higher porosity than its core) is what the next stage gets.
-        const double m_mean = c.density * std::numbers::pi / 6 * std::pow(c.d_mean, 3);
-        const double ke_rest = p.real("prepare.ke_ratio") * m_mean * p.real("gravity") * c.d_mean;
+        const double ke_rest = rest_kinetic_energy(p.real("prepare.ke_ratio"), c.density,
+                                                   c.d_mean, p.real("gravity"));
         if (!(b.ke_per_particle < ke_rest))
             spdlog::warn("prepare: the bed is not at rest at prepare.max_time = {} s (kinetic "
                          "energy per particle {:.3e} J, at rest below {:.3e} J = prepare.ke_ratio "

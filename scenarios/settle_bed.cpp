@@ -303,8 +303,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
 
     // Rest check at the sync point; stopping goes through the run loop, which checkpoints.
     const double g = p.real("gravity");
-    const double m_mean = bed.density * std::numbers::pi / 6 * std::pow(bed.d_mean, 3);
-    const double ke_rest = p.real("settle.ke_ratio") * m_mean * g * bed.d_mean;
+    const double ke_rest = rest_kinetic_energy(p.real("settle.ke_ratio"), bed.density, bed.d_mean, g);
     const double dt = p.real("run.dt");
     const std::int64_t check_every = std::max<std::int64_t>(1, steps_for(p.real("settle.check_interval"), dt));
     const std::int64_t min_steps = steps_for(p.real("settle.min_time"), dt);
@@ -431,6 +430,11 @@ Scenario settle_bed_scenario() {
            "run.end_time=0.3", "settle.min_time=0.03"}}},
         build_settle_bed,
     };
+}
+
+double rest_kinetic_energy(double ke_ratio, double density, double d_mean, double g) {
+    const double m_mean = density * std::numbers::pi / 6 * std::pow(d_mean, 3);
+    return ke_ratio * m_mean * g * d_mean;
 }
 
 } // namespace fb

@@ -17,4 +17,8 @@ struct BedStats {
 
 [[nodiscard]] BedStats bed_stats(World& w);
 
+// The rest criterion's threshold: a bed is at rest when its kinetic energy per particle is below
+// ke_ratio x m g d of the mean particle (the energy of lifting it by one diameter) [J].
+[[nodiscard]] double rest_kinetic_energy(double ke_ratio, double density, double d_mean, double g);
+
 } // namespace fb
