@@ -51,13 +51,26 @@ public:
         const Vec3& n = p.n;
         const double v_n = dot(n, p.v_rel);
         const Vec3 v_t = p.v_rel - v_n * n;
-        // Rotate the stored spring into the current tangent plane, keeping its length.
+        // Rotate the stored spring into the current tangent plane, keeping its length:
+        //   s' = s - (n.s) n,   s <- |s| / |s'| s' = (1 - x)^(-1/2) s',   x = (n.s)^2 / |s|^2
+        // (|s'|^2 = |s|^2 - (n.s)^2 for |n| = 1). Over one step the tangent plane turns by
+        // ~|v_t| dt / (r_a + r_b), so x is ~1e-6 even at 1 m/s; below 1e-4 the series to x^3 is
+        // exact in double (the next term, 35/128 x^4, is < 3e-17). 1/|s|^2 depends on the stored
+        // spring alone, so its division overlaps the normal's instead of following it: the root
+        // and division after the projection were the longest wait of the particle loop.
         const double s2_old = dot(spring, spring);
         if (s2_old > 0) {
-            spring -= dot(n, spring) * n;
-            const double s2_new = dot(spring, spring);
-            if (s2_new > 0)
-                spring = std::sqrt(s2_old / s2_new) * spring;
+            const double inv_s2 = 1.0 / s2_old;
+            const double s_n = dot(n, spring);
+            spring -= s_n * n;
+            const double x = s_n * s_n * inv_s2;
+            if (x < 1e-4) {
+                spring = (1.0 + x * (0.5 + x * (0.375 + x * 0.3125))) * spring;
+            } else {
+                const double s2_new = dot(spring, spring);
+                if (s2_new > 0)
+                    spring = std::sqrt(s2_old / s2_new) * spring;
+            }
         }
         spring += dt * v_t;
         // eta = 2 zeta sqrt(m_ab k) = (2 zeta sqrt(k)) sqrt(m_ab): one square root per contact.

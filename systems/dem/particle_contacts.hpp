@@ -147,8 +147,11 @@ public:
                         }
                         continue;
                     }
+                    // 1/|dx| = |dx| / |dx|^2: the root and the division run side by side
+                    // instead of one after the other (both are on the way to the normal).
                     const double dist = std::sqrt(d2);
-                    const Vec3 nrm = (1.0 / dist) * dx;
+                    const double inv_d2 = 1.0 / d2;
+                    const Vec3 nrm = (dist * inv_d2) * dx;
                     const Vec3 vj{u0[j], u1[j], u2[j]};
                     const Vec3 wj{w0[j], w1[j], w2[j]};
                     // v_rel = (v_i + w_i x r_i n) - (v_j + w_j x (-r_j n))

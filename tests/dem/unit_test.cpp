@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -147,6 +148,25 @@ TEST_CASE("the law gives exactly opposite forces from the two sides of a contact
     CHECK(ra.force.z == -rb.force.z);
     CHECK(s_a.x == -s_b.x);
     CHECK(s_a.z == -s_b.z);
+}
+
+// Why: the stored spring is turned into the new tangent plane with its length kept (a rigid
+// rotation of the pair stores no energy). The law uses a series for the small turns of one step
+// and the root beyond: both branches must keep |s| to round-off and leave s in the plane. The
+// normal turns by theta from the spring's plane, x = sin^2 theta on both sides of 1e-4.
+TEST_CASE("the law turns the spring into the tangent plane and keeps its length") {
+    const contact::LinearSpringDashpot law(geldart_b_material());
+    // 9.9e-3: the series (x = 9.8e-5); 1.01e-2 and beyond: the root.
+    for (double theta : {1e-7, 1e-4, 3e-3, 9.9e-3, 1.01e-2, 0.3, 1.2}) {
+        CAPTURE(theta);
+        const dem::Vec3 n{std::sin(theta), 0.0, std::cos(theta)};
+        dem::Vec3 s{1e-7, 0.0, 0.0}; // in the plane normal to (0, 0, 1): x = sin^2 theta
+        const double len = std::sqrt(dot(s, s));
+        // No relative motion, and an overlap deep enough that the contact sticks.
+        (void)law.evaluate({1e-5, n, {0, 0, 0}, 1e-7}, s, 1e-6);
+        CHECK(std::abs(std::sqrt(dot(s, s)) / len - 1) < 4e-16);
+        CHECK(std::abs(dot(n, s)) < 4e-16 * len);
+    }
 }
 
 // Why: the contact loop adds a pair's reaction straight into the partner when both are in one
