@@ -100,6 +100,24 @@ struct BoundaryPatch {
 struct GasBoundary {
     static constexpr std::string_view name = "gas_boundary";
     std::vector<BoundaryPatch> patches;   // later patches override earlier ones where they overlap
+    // M_s of each species [kg/mol], in the order of an inlet composition; empty for a one-gas
+    // scene. Set by the species setup (species::describe_inlet_gas). Configuration, rebuilt with
+    // the scene: not in the checkpoint (load() replaces the patches only).
+    std::vector<double> species_molar_mass;
+
+    // Molar mass of the gas patch p blows in at time t [kg/mol], 1/M_in = sum_s y_in,s / M_s;
+    // 0 for a one-gas scene (the inlet gas is then the cell's gas). The gas step gives an inlet
+    // face the density of that gas, rho_in = p M_in / (R T), so the mass (and tracer) an inlet
+    // injects is rho_in U A per second whatever the cell next to it holds.
+    [[nodiscard]] double inlet_molar_mass(const BoundaryPatch& p, double t) const {
+        if (species_molar_mass.empty())
+            return 0.0;
+        const auto& y = p.inlet_composition(t);
+        double inv = 0;
+        for (std::size_t k = 0; k < y.size() && k < species_molar_mass.size(); ++k)
+            inv += y[k] / species_molar_mass[k];
+        return inv > 0 ? 1.0 / inv : 0.0;
+    }
 
     // The patch that owns boundary face (ia, ib) of domain face f, or nullptr (a no-slip wall).
     [[nodiscard]] const BoundaryPatch* find(BoundaryFace f, int ia, int ib) const noexcept {

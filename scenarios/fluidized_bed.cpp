@@ -503,7 +503,7 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
         bc.patches.push_back(whole_face(g, gas::BoundaryFace::y_hi, gas::BoundaryType::free_slip_wall));
     }
     if (o.species)
-        species::validate_inlet_compositions(bc, w.get<species::SpeciesSet>());
+        species::describe_inlet_gas(bc, w.get<species::SpeciesSet>());
 
     drag::DragModel law;
     try {

@@ -687,8 +687,15 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 const bool hi = !above_in;
                 const auto* p = m.patch_at(d, hi, below_in ? cm : cp);
                 double un = 0;
-                if (p && p->type == BoundaryType::velocity_inlet)
+                if (p && p->type == BoundaryType::velocity_inlet) {
                     un = (hi ? -1.0 : 1.0) * p->inlet_velocity(t) / eps_f;
+                    // The gas that enters is the inlet's, at the cell's pressure: with the
+                    // cell's density instead, a nozzle blowing CO2 into N2 injected 28/44 of its
+                    // mass at first, and less the faster the tracer diffused away from it.
+                    const double m_in = bc.inlet_molar_mass(*p, t);
+                    if (m_in > 0)
+                        m.erf[d][fr] = eps_f * s.p[ce(below_in ? cm : cp)] * m_in / RT;
+                }
                 m.ustar[d][fr] = un;
                 m.dcoef[d][fr] = 0;
                 m.relax[d][fr] = 1;

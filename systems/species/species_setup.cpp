@@ -166,6 +166,11 @@ void validate_inlet_compositions(const gas::GasBoundary& b, const SpeciesSet& se
     }
 }
 
+void describe_inlet_gas(gas::GasBoundary& b, const SpeciesSet& set) {
+    validate_inlet_compositions(b, set);
+    b.species_molar_mass = set.molar_mass;
+}
+
 SpeciesTransport& add_species_systems(Schedule& s, TransportOptions opt) {
     auto& t = s.add<SpeciesTransport>(opt);
     s.add<MixtureProperties>();

@@ -50,6 +50,10 @@ void install_species(World& w, const SpeciesSet& set, std::span<const double> co
 // Every velocity-inlet schedule entry must give N mass fractions in [0, 1] summing to 1.
 void validate_inlet_compositions(const gas::GasBoundary& b, const SpeciesSet& set);
 
+// Validates the inlet compositions (above) and gives the boundary the species' molar masses, so
+// that each inlet face carries the density of the gas it blows in (GasBoundary::inlet_molar_mass).
+void describe_inlet_gas(gas::GasBoundary& b, const SpeciesSet& set);
+
 // species_transport then mixture_properties, in that order (after the gas step's continuity).
 SpeciesTransport& add_species_systems(Schedule& s, TransportOptions opt = {});
 
