@@ -38,7 +38,8 @@
 // Boundaries (components/gas_boundary.hpp): a velocity-inlet face with inflow carries the patch's
 // composition at the start of the step (schedule at ctx.time); every other boundary face carries
 // the cell's own y (zero gradient; outlet backflow takes the cell composition). No diffusive flux
-// crosses the boundary (Danckwerts inlet: the injected tracer is exactly F y_in dt). The boundary
+// crosses the boundary (Danckwerts inlet: the injected tracer is exactly F y_in dt, where the gas
+// step gives an inlet face the inlet gas's density, F = p M_in / (R T) U A). The boundary
 // fluxes of every step go into the TracerBudget, so initial + injected = inside + out.
 //
 // Subnormal fractions: not flushed, by measurement (issue #5). Ahead of a plume the implicit
