@@ -32,6 +32,10 @@ target_compile_options(fb_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -W
 # No errno from the math functions: nothing reads it, and with it every sqrt carries a branch to a
 # library call for negative arguments inside the contact loops. Results are unchanged (IEEE sqrt).
 target_compile_options(fb_options INTERFACE -fno-math-errno)
+# No fused multiply-add unless written: the AVX-512 contact kernel (systems/dem/contacts_avx512.cpp)
+# is bit-identical to the scalar loop only if neither contracts a*b+c, and a -march=native build
+# then gives the same numbers as the baseline one.
+target_compile_options(fb_options INTERFACE -ffp-contract=off)
 if(FB_WERROR)
   target_compile_options(fb_options INTERFACE -Werror)
 endif()

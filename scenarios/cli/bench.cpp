@@ -1,6 +1,7 @@
 #include "scenarios/cli/bench.hpp"
 
 #include "components/gas_fields.hpp"
+#include "systems/dem/contacts_avx512.hpp"
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -77,8 +78,11 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
     const auto timings = sim->schedule().timings();
-    std::printf("scenario %s | commit %s | threads %d | particles %zu | cells %zu | %s\n",
-                name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str());
+    // The contact loop this process uses (FLUIDBED_CONTACT_KERNEL; same results, other speed).
+    const std::string kernel(dem::simd::kernel_name(dem::simd::contact_kernel()));
+    std::printf("scenario %s | commit %s | threads %d | particles %zu | cells %zu | %s | "
+                "contact kernel %s\n",
+                name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str(), kernel.c_str());
     std::printf("%-40s %10s %12s %12s %8s\n", "system", "calls", "total [s]", "mean [us]",
                 "share");
     for (const auto& t : timings) {
@@ -119,6 +123,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["cells_per_s"] = cps;
     j["peak_rss_mib"] = peak_rss_mib();
     j["machine"] = {{"host", host()}, {"cpu", cpu_model()}};
+    j["contact_kernel"] = kernel;
     for (const auto& spec : p.specs())
         j["params"][spec.key] = p.str(spec.key);
     for (const auto& t : timings)

@@ -91,6 +91,10 @@ public:
     }
 
     [[nodiscard]] double k_n() const noexcept { return k_n_; }
+    [[nodiscard]] double k_t() const noexcept { return k_t_; }
+    [[nodiscard]] double mu_f() const noexcept { return mu_f_; }
+    [[nodiscard]] double c_n() const noexcept { return c_n_; }
+    [[nodiscard]] double c_t() const noexcept { return c_t_; }
 
 private:
     double k_n_, k_t_, mu_f_;

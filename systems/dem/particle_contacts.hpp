@@ -32,12 +32,15 @@
 #include "engine/parallel.hpp"
 #include "engine/step_context.hpp"
 #include "systems/dem/contact_law.hpp"
+#include "systems/dem/contacts_avx512.hpp"
+#include "systems/dem/linear_spring_dashpot.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 namespace fb::dem {
@@ -54,6 +57,15 @@ public:
     explicit ParticleContacts(const MaterialTable& t) : count_(t.count) {
         for (const auto& m : t.pair)
             laws_.emplace_back(m);
+        // The vector loop exists for this law with one material (contacts_avx512.hpp); it gives
+        // the scalar loop's bits, so the choice only changes the speed.
+        if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>)
+            avx512_ = count_ == 1 && simd::contact_kernel() == simd::Kernel::avx512;
+    }
+
+    // Which loop evaluates the contacts (the bench prints it).
+    [[nodiscard]] simd::Kernel kernel() const noexcept {
+        return avx512_ ? simd::Kernel::avx512 : simd::Kernel::scalar;
     }
 
     template <class V>
@@ -122,6 +134,15 @@ public:
             for (int k = 0; k < 3; ++k) {
                 std::fill(fp[k] + begin, fp[k] + end, 0.0);
                 std::fill(tp[k] + begin, tp[k] + end, 0.0);
+            }
+            if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
+                if (avx512_) {
+                    const simd::BlockArrays a{x0, x1, x2, u0, u1, u2, w0, w1, w2, dia, im,
+                                              o,  nbr, sl, spr, tch, buf, f0, f1, f2, t0, t1, t2};
+                    const Law& l = laws[0];
+                    return simd::lsd_block_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
+                                                  h, begin, end, acc);
+                }
             }
             for (std::size_t i = begin; i != end; ++i) {
                 const Vec3 xi{x0[i], x1[i], x2[i]};
@@ -247,6 +268,7 @@ public:
 private:
     std::size_t count_;
     std::vector<Law> laws_;
+    bool avx512_ = false;
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };

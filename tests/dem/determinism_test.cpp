@@ -2,6 +2,7 @@
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
 #include "scenarios/scenario.hpp"
+#include "systems/dem/contacts_avx512.hpp"
 
 #include <doctest/doctest.h>
 #include <tbb/global_control.h>
@@ -117,4 +118,49 @@ TEST_CASE("N + N steps with a restart in between equal 2N steps bit for bit") {
     std::filesystem::remove(path);
     CHECK(second->world().get<dem::ContactHistory>().size() == 3000);
     check_same(state(*whole), state(*second));
+}
+
+// Why: the AVX-512 contact loop is claimed to do the scalar loop's arithmetic in the scalar
+// loop's order (contacts_avx512.hpp), so that the kernel a CPU picks never changes a result.
+// A polydisperse settling bed exercises the compaction, sliding, ended contacts and crossing
+// slots; every bit of state must agree after 1500 steps.
+TEST_CASE("the AVX-512 contact loop gives the scalar loop's bits") {
+    if (!dem::simd::avx512_supported()) {
+        MESSAGE("this CPU has no AVX-512: only the scalar loop exists here");
+        return;
+    }
+    const dem::simd::Kernel before = dem::simd::contact_kernel();
+    const std::vector<std::string> poly = {"geldart_b.d_sigma=3e-5"};
+    dem::simd::set_contact_kernel(dem::simd::Kernel::scalar);
+    auto a = small_bed(poly);
+    dem::simd::set_contact_kernel(dem::simd::Kernel::avx512);
+    auto b = small_bed(poly);
+    dem::simd::set_contact_kernel(before);
+    std::int64_t ca = 0, cb = 0, slide_a = 0, slide_b = 0;
+    RunOptions o;
+    o.threads = 2;
+    o.quiet = true;
+    a->prepare(o);
+    b->prepare(o);
+    for (int s = 0; s < 1500; ++s) {
+        a->step();
+        b->step();
+        const auto& sa = a->world().get<dem::ParticleContactStats>();
+        const auto& sb = b->world().get<dem::ParticleContactStats>();
+        ca += sa.contacts;
+        cb += sb.contacts;
+        slide_a += sa.sliding;
+        slide_b += sb.sliding;
+        REQUIRE(sa.max_overlap_ratio == sb.max_overlap_ratio);
+    }
+    MESSAGE("contact evaluations " << ca << ", of which sliding " << slide_a);
+    CHECK(ca == cb);
+    CHECK(slide_a == slide_b);
+    CHECK(slide_a > 100);
+    CHECK(ca > 10000);
+    check_same(state(*a), state(*b));
+    CHECK(same_bits(column<particle::ContactForce>(a->world()),
+                    column<particle::ContactForce>(b->world())));
+    CHECK(same_bits(column<particle::ContactTorque>(a->world()),
+                    column<particle::ContactTorque>(b->world())));
 }

@@ -1,0 +1,397 @@
+// AVX-512 contact block for the linear spring-dashpot law; see contacts_avx512.hpp for what it
+// computes and why it matches the scalar loop bit for bit. Each step below names the scalar
+// expression it mirrors (particle_contacts.hpp, linear_spring_dashpot.hpp): keep them in step.
+#include "systems/dem/contacts_avx512.hpp"
+
+#include "engine/errors.hpp"
+
+// GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cstdlib>
+#include <string>
+
+namespace fb::dem::simd {
+
+bool avx512_supported() noexcept {
+#if defined(__x86_64__) && defined(__GNUC__)
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
+#else
+    return false;
+#endif
+}
+
+namespace {
+constexpr const char* env_key = "FLUIDBED_CONTACT_KERNEL";
+constexpr const char* allowed = "auto, scalar, or avx512 (a CPU with AVX-512 F, VL, BW and DQ)";
+
+Kernel from_env() {
+    const char* v = std::getenv(env_key);
+    const std::string s = v ? v : "auto";
+    if (s == "auto" || s.empty())
+        return avx512_supported() ? Kernel::avx512 : Kernel::scalar;
+    if (s == "scalar")
+        return Kernel::scalar;
+    if (s == "avx512" && avx512_supported())
+        return Kernel::avx512;
+    throw ConfigError(env_key, s, allowed);
+}
+
+std::atomic<int> chosen{-1}; // -1: not chosen yet
+} // namespace
+
+Kernel contact_kernel() {
+    int k = chosen.load();
+    if (k < 0) {
+        k = static_cast<int>(from_env());
+        chosen.store(k);
+    }
+    return static_cast<Kernel>(k);
+}
+
+void set_contact_kernel(Kernel k) {
+    if (k == Kernel::avx512 && !avx512_supported())
+        throw ConfigError(env_key, "avx512", allowed);
+    chosen.store(static_cast<int>(k));
+}
+
+std::string_view kernel_name(Kernel k) noexcept {
+    return k == Kernel::avx512 ? "avx512" : "scalar";
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FB_AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq")))
+#define FB_AVX512_INLINE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline)) inline
+
+namespace {
+
+// Touching entries of a run of rows, compacted; and their results. 8 spare lanes so that a
+// full-width store of a compressed vector never runs past the end.
+constexpr int chunk_cap = 256;
+constexpr int lanes = 8;
+
+struct Chunk {
+    alignas(64) std::uint32_t e[chunk_cap + lanes];
+    alignas(64) std::uint32_t i[chunk_cap + lanes];
+    alignas(64) std::uint32_t j[chunk_cap + lanes];
+    alignas(64) double dx0[chunk_cap + lanes], dx1[chunk_cap + lanes], dx2[chunk_cap + lanes];
+    alignas(64) double ri[chunk_cap + lanes], rj[chunk_cap + lanes];
+    // The owner's state, broadcast per row in the compaction (a store per row is far cheaper
+    // than a gather per 8 contacts), and the stored spring, deinterleaved from the contiguous
+    // history there; evaluate() writes the new spring in its place.
+    alignas(64) double vi0[chunk_cap + lanes], vi1[chunk_cap + lanes], vi2[chunk_cap + lanes];
+    alignas(64) double wi0[chunk_cap + lanes], wi1[chunk_cap + lanes], wi2[chunk_cap + lanes];
+    alignas(64) double imi[chunk_cap + lanes];
+    alignas(64) double s0[chunk_cap + lanes], s1[chunk_cap + lanes], s2[chunk_cap + lanes];
+    alignas(64) double F0[chunk_cap + lanes], F1[chunk_cap + lanes], F2[chunk_cap + lanes];
+    alignas(64) double C0[chunk_cap + lanes], C1[chunk_cap + lanes], C2[chunk_cap + lanes];
+};
+
+// The running sums of the row being accumulated (fi, ci of the scalar loop).
+struct Row {
+    std::uint32_t i = ~std::uint32_t{0};
+    double f0 = 0, f1 = 0, f2 = 0, c0 = 0, c1 = 0, c2 = 0;
+};
+
+FB_AVX512_INLINE __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
+FB_AVX512_INLINE __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
+FB_AVX512_INLINE __m512d sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
+FB_AVX512_INLINE __m512d dot(__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1,
+                             __m512d b2) {
+    return add(add(mul(a0, b0), mul(a1, b1)), mul(a2, b2)); // a.x*b.x + a.y*b.y + a.z*b.z
+}
+FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
+    return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
+}
+
+// Evaluate contacts [0, n) of the chunk: springs written back, forces and torque arms stored.
+FB_AVX512 void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdConstants& law,
+                        double dt, ContactStats& acc) {
+    const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+    const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+    const __m512d h = _mm512_set1_pd(dt);
+    const __m512d k_n = _mm512_set1_pd(law.k_n), neg_k_t = _mm512_set1_pd(-law.k_t);
+    const __m512d mu_f = _mm512_set1_pd(law.mu_f), c_n = _mm512_set1_pd(law.c_n),
+                  c_t = _mm512_set1_pd(law.c_t);
+    const __m512d neg_inv_k_t = _mm512_set1_pd(-1.0 / law.k_t);
+    double max_ratio = acc.max_overlap_ratio;
+    for (int k = 0; k < n; k += lanes) {
+        const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
+        const __m256i jv = _mm256_maskz_loadu_epi32(m, c.j + k);
+        const __m512d dx0 = _mm512_maskz_loadu_pd(m, c.dx0 + k);
+        const __m512d dx1 = _mm512_maskz_loadu_pd(m, c.dx1 + k);
+        const __m512d dx2 = _mm512_maskz_loadu_pd(m, c.dx2 + k);
+        const __m512d ri = _mm512_maskz_loadu_pd(m, c.ri + k);
+        const __m512d rj = _mm512_maskz_loadu_pd(m, c.rj + k);
+        // Masked-off lanes compute on zeros (inf and NaN, never stored or counted).
+        const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
+        const __m512d dist = _mm512_sqrt_pd(d2);
+        const __m512d inv_d2 = _mm512_div_pd(one, d2);
+        const __m512d sn = mul(dist, inv_d2); // nrm = (dist * inv_d2) * dx
+        const __m512d n0 = mul(sn, dx0), n1 = mul(sn, dx1), n2 = mul(sn, dx2);
+        // v_rel = (vi - vj) + cross(ri * wi + rj * wj, nrm)
+        const __m512d a0 = add(mul(ri, _mm512_loadu_pd(c.wi0 + k)), mul(rj, gather(m, jv, a.w0)));
+        const __m512d a1 = add(mul(ri, _mm512_loadu_pd(c.wi1 + k)), mul(rj, gather(m, jv, a.w1)));
+        const __m512d a2 = add(mul(ri, _mm512_loadu_pd(c.wi2 + k)), mul(rj, gather(m, jv, a.w2)));
+        const __m512d v0 = add(sub(_mm512_loadu_pd(c.vi0 + k), gather(m, jv, a.u0)),
+                               sub(mul(a1, n2), mul(a2, n1)));
+        const __m512d v1 = add(sub(_mm512_loadu_pd(c.vi1 + k), gather(m, jv, a.u1)),
+                               sub(mul(a2, n0), mul(a0, n2)));
+        const __m512d v2 = add(sub(_mm512_loadu_pd(c.vi2 + k), gather(m, jv, a.u2)),
+                               sub(mul(a0, n1), mul(a1, n0)));
+        const __m512d delta = sub(add(ri, rj), dist); // rsum - dist
+        const __m512d m_ab =
+            _mm512_div_pd(one, add(_mm512_loadu_pd(c.imi + k), gather(m, jv, a.inv_mass)));
+        // The law: v_n = n . v_rel, v_t = v_rel - v_n n.
+        const __m512d v_n = dot(n0, n1, n2, v0, v1, v2);
+        const __m512d vt0 = sub(v0, mul(v_n, n0)), vt1 = sub(v1, mul(v_n, n1)),
+                      vt2 = sub(v2, mul(v_n, n2));
+        __m512d s0 = _mm512_loadu_pd(c.s0 + k), s1 = _mm512_loadu_pd(c.s1 + k),
+                s2 = _mm512_loadu_pd(c.s2 + k);
+        // Rotation into the tangent plane, for s2_old > 0 only.
+        const __m512d s2_old = dot(s0, s1, s2, s0, s1, s2);
+        const __mmask8 has = _mm512_mask_cmp_pd_mask(m, s2_old, zero, _CMP_GT_OQ);
+        if (has) {
+            const __m512d inv_s2 = _mm512_div_pd(one, s2_old);
+            const __m512d s_n = dot(n0, n1, n2, s0, s1, s2);
+            const __m512d p0 = sub(s0, mul(s_n, n0)), p1 = sub(s1, mul(s_n, n1)),
+                          p2 = sub(s2, mul(s_n, n2)); // spring -= s_n * n
+            const __m512d x = mul(mul(s_n, s_n), inv_s2);
+            // 1 + x (0.5 + x (0.375 + x 0.3125))
+            const __m512d g = add(
+                one, mul(x, add(_mm512_set1_pd(0.5),
+                                mul(x, add(_mm512_set1_pd(0.375),
+                                           mul(x, _mm512_set1_pd(0.3125)))))));
+            const __mmask8 small = _mm512_mask_cmp_pd_mask(has, x, _mm512_set1_pd(1e-4), _CMP_LT_OQ);
+            const __mmask8 big = has & __mmask8(~small);
+            // Lanes with a spring: projected; the series where x is small.
+            s0 = _mm512_mask_blend_pd(has, s0, p0);
+            s1 = _mm512_mask_blend_pd(has, s1, p1);
+            s2 = _mm512_mask_blend_pd(has, s2, p2);
+            s0 = _mm512_mask_mul_pd(s0, small, g, p0);
+            s1 = _mm512_mask_mul_pd(s1, small, g, p1);
+            s2 = _mm512_mask_mul_pd(s2, small, g, p2);
+            if (big) { // the exact root: rare (a turn of more than ~0.6 degrees in one step)
+                const __m512d s2_new = dot(p0, p1, p2, p0, p1, p2);
+                const __mmask8 nz = _mm512_mask_cmp_pd_mask(big, s2_new, zero, _CMP_GT_OQ);
+                const __m512d r = _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new));
+                s0 = _mm512_mask_mul_pd(s0, nz, r, p0);
+                s1 = _mm512_mask_mul_pd(s1, nz, r, p1);
+                s2 = _mm512_mask_mul_pd(s2, nz, r, p2);
+            }
+        }
+        s0 = add(s0, mul(h, vt0)); // spring += dt * v_t
+        s1 = add(s1, mul(h, vt1));
+        s2 = add(s2, mul(h, vt2));
+        const __m512d sqrt_m = _mm512_sqrt_pd(m_ab);
+        const __m512d eta_n = mul(c_n, sqrt_m), eta_t = mul(c_t, sqrt_m);
+        const __m512d f_n = add(mul(k_n, delta), mul(eta_n, v_n));
+        // f_t = -k_t spring - eta_t v_t
+        __m512d ft0 = sub(mul(neg_k_t, s0), mul(eta_t, vt0));
+        __m512d ft1 = sub(mul(neg_k_t, s1), mul(eta_t, vt1));
+        __m512d ft2 = sub(mul(neg_k_t, s2), mul(eta_t, vt2));
+        const __m512d limit = mul(mu_f, _mm512_abs_pd(f_n));
+        const __m512d ftt = dot(ft0, ft1, ft2, ft0, ft1, ft2);
+        const __mmask8 slide = _mm512_mask_cmp_pd_mask(m, ftt, mul(limit, limit), _CMP_GT_OQ);
+        if (slide) { // Coulomb: scale F_t to the limit, reset the spring to match it
+            const __m512d r = _mm512_div_pd(limit, _mm512_sqrt_pd(ftt));
+            ft0 = _mm512_mask_mul_pd(ft0, slide, r, ft0);
+            ft1 = _mm512_mask_mul_pd(ft1, slide, r, ft1);
+            ft2 = _mm512_mask_mul_pd(ft2, slide, r, ft2);
+            s0 = _mm512_mask_mul_pd(s0, slide, neg_inv_k_t, add(ft0, mul(eta_t, vt0)));
+            s1 = _mm512_mask_mul_pd(s1, slide, neg_inv_k_t, add(ft1, mul(eta_t, vt1)));
+            s2 = _mm512_mask_mul_pd(s2, slide, neg_inv_k_t, add(ft2, mul(eta_t, vt2)));
+        }
+        _mm512_storeu_pd(c.s0 + k, s0); // written to the history by accumulate()
+        _mm512_storeu_pd(c.s1 + k, s1);
+        _mm512_storeu_pd(c.s2 + k, s2);
+        // force = f_t - f_n n;  c = n x f_t
+        _mm512_storeu_pd(c.F0 + k, sub(ft0, mul(f_n, n0)));
+        _mm512_storeu_pd(c.F1 + k, sub(ft1, mul(f_n, n1)));
+        _mm512_storeu_pd(c.F2 + k, sub(ft2, mul(f_n, n2)));
+        _mm512_storeu_pd(c.C0 + k, sub(mul(n1, ft2), mul(n2, ft1)));
+        _mm512_storeu_pd(c.C1 + k, sub(mul(n2, ft0), mul(n0, ft2)));
+        _mm512_storeu_pd(c.C2 + k, sub(mul(n0, ft1), mul(n1, ft0)));
+        // delta / min(d_i, d_j), with d = 2 r exactly
+        const __m512d ratio =
+            _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
+        max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
+        acc.contacts += std::popcount(static_cast<unsigned>(m));
+        acc.sliding += std::popcount(static_cast<unsigned>(slide));
+    }
+    acc.max_overlap_ratio = max_ratio;
+}
+
+// Add the chunk's results in list order, as the scalar loop does: the partner's reaction
+// directly when it is in the block, else into its crossing slot; the owner's into its row sum,
+// added to the row's accumulator when the row is done.
+FB_AVX512_INLINE void flush_row(const BlockArrays& a, const Row& r) {
+    a.f0[r.i] += r.f0;
+    a.f1[r.i] += r.f1;
+    a.f2[r.i] += r.f2;
+    a.t0[r.i] += r.c0;
+    a.t1[r.i] += r.c1;
+    a.t2[r.i] += r.c2;
+}
+
+FB_AVX512 void accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t end,
+                          Row& row) {
+    const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+    for (int q = 0; q < n; ++q) {
+        const std::uint32_t i = c.i[q], j = c.j[q];
+        if (i != row.i) {
+            if (row.i != ~std::uint32_t{0})
+                flush_row(a, row);
+            row = Row{i};
+        }
+        const double F0 = c.F0[q], F1 = c.F1[q], F2 = c.F2[q];
+        const double C0 = c.C0[q], C1 = c.C1[q], C2 = c.C2[q];
+        double* spring = a.spring + 3 * std::size_t{c.e[q]};
+        spring[0] = c.s0[q];
+        spring[1] = c.s1[q];
+        spring[2] = c.s2[q];
+        if (j < end) {
+            a.f0[j] -= F0;
+            a.f1[j] -= F1;
+            a.f2[j] -= F2;
+            a.t0[j] += C0;
+            a.t1[j] += C1;
+            a.t2[j] += C2;
+        } else {
+            double* s = a.crossing + 6 * std::size_t{a.slot[c.e[q]]};
+            s[0] = F0;
+            s[1] = F1;
+            s[2] = F2;
+            s[3] = C0;
+            s[4] = C1;
+            s[5] = C2;
+        }
+        row.f0 += F0;
+        row.f1 += F1;
+        row.f2 += F2;
+        row.c0 += C0;
+        row.c1 += C1;
+        row.c2 += C2;
+    }
+}
+
+} // namespace
+
+FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstants& law, double dt,
+                                        std::size_t begin, std::size_t end, ContactStats acc) {
+    const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+    Chunk c;
+    Row row;
+    int cnt = 0;
+    const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
+    for (std::size_t i = begin; i != end; ++i) {
+        const std::uint32_t e0 = a.offset[i], e1 = a.offset[i + 1];
+        if (e0 == e1)
+            continue;
+        const __m512d xi0 = _mm512_set1_pd(a.x0[i]), xi1 = _mm512_set1_pd(a.x1[i]),
+                      xi2 = _mm512_set1_pd(a.x2[i]);
+        const __m512d ri = _mm512_set1_pd(0.5 * a.dia[i]);
+        const __m512d vi0 = _mm512_set1_pd(a.u0[i]), vi1 = _mm512_set1_pd(a.u1[i]),
+                      vi2 = _mm512_set1_pd(a.u2[i]);
+        const __m512d wi0 = _mm512_set1_pd(a.w0[i]), wi1 = _mm512_set1_pd(a.w1[i]),
+                      wi2 = _mm512_set1_pd(a.w2[i]);
+        const __m512d imi = _mm512_set1_pd(a.inv_mass[i]);
+        for (std::uint32_t e = e0; e < e1; e += lanes) {
+            if (cnt > chunk_cap - lanes) {
+                evaluate(c, cnt, a, law, dt, acc);
+                accumulate(c, cnt, a, end, row);
+                cnt = 0;
+            }
+            const std::uint32_t left = e1 - e;
+            const __mmask8 m = left >= lanes ? __mmask8(0xff) : __mmask8((1u << left) - 1);
+            const __m256i jv = _mm256_maskz_loadu_epi32(m, a.neighbor + e);
+            const __m512d dx0 = _mm512_sub_pd(gather(m, jv, a.x0), xi0); // x_j - x_i
+            const __m512d dx1 = _mm512_sub_pd(gather(m, jv, a.x1), xi1);
+            const __m512d dx2 = _mm512_sub_pd(gather(m, jv, a.x2), xi2);
+            const __m512d rj = _mm512_mul_pd(half, gather(m, jv, a.dia));
+            const __m512d rsum = _mm512_add_pd(ri, rj);
+            const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
+            // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
+            const __mmask8 touch =
+                _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ) &
+                _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
+            const __m128i was = _mm_maskz_loadu_epi8(m, a.touching + e);
+            unsigned ended =
+                unsigned(_mm_test_epi8_mask(was, was)) & unsigned(m) & ~unsigned(touch);
+            while (ended) { // the contact ended: its spring resets (rare)
+                const std::uint32_t q = e + std::uint32_t(std::countr_zero(ended));
+                ended &= ended - 1;
+                a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
+                    a.spring[3 * std::size_t{q} + 2] = 0.0;
+                if (a.slot[q] != NeighborList::no_slot)
+                    std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
+                              a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
+            }
+            _mm_mask_storeu_epi8(a.touching + e, m, _mm_maskz_set1_epi8(touch, 1));
+            if (!touch)
+                continue;
+            const __m256i ev = _mm256_add_epi32(_mm256_set1_epi32(int(e)), iota);
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.e + cnt),
+                                _mm256_maskz_compress_epi32(touch, ev));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.j + cnt),
+                                _mm256_maskz_compress_epi32(touch, jv));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.i + cnt),
+                                _mm256_set1_epi32(int(i)));
+            _mm512_storeu_pd(c.dx0 + cnt, _mm512_maskz_compress_pd(touch, dx0));
+            _mm512_storeu_pd(c.dx1 + cnt, _mm512_maskz_compress_pd(touch, dx1));
+            _mm512_storeu_pd(c.dx2 + cnt, _mm512_maskz_compress_pd(touch, dx2));
+            _mm512_storeu_pd(c.ri + cnt, ri);
+            _mm512_storeu_pd(c.rj + cnt, _mm512_maskz_compress_pd(touch, rj));
+            _mm512_storeu_pd(c.vi0 + cnt, vi0);
+            _mm512_storeu_pd(c.vi1 + cnt, vi1);
+            _mm512_storeu_pd(c.vi2 + cnt, vi2);
+            _mm512_storeu_pd(c.wi0 + cnt, wi0);
+            _mm512_storeu_pd(c.wi1 + cnt, wi1);
+            _mm512_storeu_pd(c.wi2 + cnt, wi2);
+            _mm512_storeu_pd(c.imi + cnt, imi);
+            // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
+            // a deinterleave instead of three gathers.
+            const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
+            const double* sp = a.spring + 3 * std::size_t{e};
+            const __m512d l0 = _mm512_maskz_loadu_pd(__mmask8(m24), sp);
+            const __m512d l1 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 8), sp + 8);
+            const __m512d l2 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 16), sp + 16);
+            const __m512d sx = _mm512_permutex2var_pd(
+                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), l1),
+                _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), l2);
+            const __m512d sy = _mm512_permutex2var_pd(
+                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), l1),
+                _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14), l2);
+            const __m512d sz = _mm512_permutex2var_pd(
+                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), l1),
+                _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15), l2);
+            _mm512_storeu_pd(c.s0 + cnt, _mm512_maskz_compress_pd(touch, sx));
+            _mm512_storeu_pd(c.s1 + cnt, _mm512_maskz_compress_pd(touch, sy));
+            _mm512_storeu_pd(c.s2 + cnt, _mm512_maskz_compress_pd(touch, sz));
+            cnt += std::popcount(static_cast<unsigned>(touch));
+        }
+    }
+    if (cnt > 0) {
+        evaluate(c, cnt, a, law, dt, acc);
+        accumulate(c, cnt, a, end, row);
+    }
+    if (row.i != ~std::uint32_t{0})
+        flush_row(a, row);
+    return acc;
+}
+
+#else
+ContactStats lsd_block_avx512(const BlockArrays&, const LsdConstants&, double, std::size_t,
+                              std::size_t, ContactStats acc) {
+    return acc; // never called: avx512_supported() is false off x86-64
+}
+#endif
+
+} // namespace fb::dem::simd

@@ -1,0 +1,59 @@
+#pragma once
+// The particle-particle loop of ParticleContacts for the linear spring-dashpot law, eight
+// contacts at a time with AVX-512, for one contact block. Why: the scalar loop waits on one
+// contact's chain of roots and divisions (normal -> spring projection -> Coulomb -> force) and
+// on a mispredicted "touching?" branch for every other list entry; here the touching entries of
+// a chunk of rows are first compacted (no branch), then evaluated in 8-wide vectors, then their
+// forces are summed by one scalar pass in list order.
+//
+// The arithmetic is the scalar loop's, operation for operation, in the same order, with IEEE
+// roots and divisions and no fused multiply-add (-ffp-contract=off), and the sums are taken in
+// the same order: forces, torques, springs and contact statistics are bit-identical to the
+// scalar loop's (tests/dem/determinism_test.cpp checks this on a settling bed). So the choice
+// of kernel never changes a result; it is made once per process:
+//   FLUIDBED_CONTACT_KERNEL = auto (default: avx512 where the CPU and OS have AVX-512 F, VL, BW
+//                             and DQ) | scalar | avx512
+// The binary is built for baseline x86-64; only this file's functions use AVX-512, and only
+// after the CPU check. Scenes with more than one material take the scalar loop.
+#include "components/dem_fields.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+namespace fb::dem::simd {
+
+enum class Kernel { scalar, avx512 };
+
+[[nodiscard]] bool avx512_supported() noexcept;
+// The kernel of this process: set_contact_kernel() if called, else FLUIDBED_CONTACT_KERNEL
+// (ConfigError naming the variable for a value other than auto, scalar, avx512, or for avx512
+// on a CPU without it).
+[[nodiscard]] Kernel contact_kernel();
+void set_contact_kernel(Kernel k); // tests and the bench; ConfigError for avx512 without it
+[[nodiscard]] std::string_view kernel_name(Kernel k) noexcept;
+
+// The law's constants, as LinearSpringDashpot holds them.
+struct LsdConstants {
+    double k_n, k_t, mu_f;
+    double c_n, c_t; // 2 zeta_n sqrt(k_n), 2 zeta_t sqrt((2/7) k_t)
+};
+
+// What one block reads and writes (ParticleContacts' locals).
+struct BlockArrays {
+    const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;
+    const double *dia, *inv_mass;
+    const std::uint32_t *offset, *neighbor, *slot;
+    double* spring;          // 3 per list entry
+    std::uint8_t* touching;  // 1 per list entry
+    double* crossing;        // 6 per crossing slot
+    double *f0, *f1, *f2, *t0, *t1, *t2;
+};
+
+// Rows [begin, end): the accumulators of those rows hold zeros on entry (the caller clears them).
+// Returns acc updated with this block's contacts.
+[[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a, const LsdConstants& law,
+                                            double dt, std::size_t begin, std::size_t end,
+                                            ContactStats acc);
+
+} // namespace fb::dem::simd
