@@ -75,6 +75,7 @@ namespace {
 // full-width store of a compressed vector never runs past the end.
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
+constexpr std::size_t ahead_rows = 16; // prefetch distance: ~80 list entries, ~2 KB of springs (40: the same)
 
 struct Chunk {
     alignas(64) std::uint32_t e[chunk_cap + lanes];
@@ -297,6 +298,15 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
             continue;
         const __m512d xi0 = _mm512_set1_pd(a.x0[i]), xi1 = _mm512_set1_pd(a.x1[i]),
                       xi2 = _mm512_set1_pd(a.x2[i]);
+        // The springs are the largest stream of the loop (24 B per list entry, read and written
+        // each step): ask for those of a row ahead_rows rows on while this one is worked on.
+        if (i + ahead_rows < end) {
+            const char* sp = reinterpret_cast<const char*>(a.spring);
+            const std::size_t lo = 3 * std::size_t{a.offset[i + ahead_rows]} * sizeof(double);
+            const std::size_t hi = 3 * std::size_t{a.offset[i + ahead_rows + 1]} * sizeof(double);
+            for (std::size_t b = lo & ~std::size_t{63}; b < hi; b += 64)
+                _mm_prefetch(sp + b, _MM_HINT_T0);
+        }
         const __m512d ri = _mm512_set1_pd(0.5 * a.dia[i]);
         const __m512d vi0 = _mm512_set1_pd(a.u0[i]), vi1 = _mm512_set1_pd(a.u1[i]),
                       vi2 = _mm512_set1_pd(a.u2[i]);
