@@ -3,7 +3,9 @@
 // small value type built once from a ContactMaterial; the particle-particle and particle-wall
 // loops are written once (particle_contacts.hpp, wall_contacts.hpp) and call evaluate() per
 // contact. A new law (Hertz-Mindlin, ...) is one header that satisfies ContactLaw plus one line in
-// contact_laws.hpp.
+// contact_laws.hpp. (The linear spring-dashpot also has an AVX-512 form of the particle loop,
+// contacts_avx512.cpp, bit-identical to the scalar one; a new law runs the scalar loop until it
+// gets one, and the vector form must then be kept in step with its evaluate().)
 //
 // Conventions, for a contact between a and b seen from a:
 //   n      unit normal from the centre of a towards b (towards the wall for a wall contact)

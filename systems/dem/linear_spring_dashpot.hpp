@@ -47,6 +47,8 @@ public:
             bad("mu_f", m.mu_f, ">= 0");
     }
 
+    // contacts_avx512.cpp repeats this arithmetic eight lanes at a time, operation for operation:
+    // change both (tests/dem/determinism_test.cpp fails on a single bit of difference).
     [[nodiscard]] Result evaluate(const Pair& p, Vec3& spring, double dt) const noexcept {
         const Vec3& n = p.n;
         const double v_n = dot(n, p.v_rel);
