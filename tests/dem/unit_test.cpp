@@ -1,6 +1,7 @@
 // Unit tests of the DEM building blocks: neighbour list against brute force, history through a
 // permutation, the time-step refusal, the law's symmetry.
 #include "engine/errors.hpp"
+#include "systems/dem/contacts_avx512.hpp"
 #include "systems/dem/safety.hpp"
 #include "tests/dem/rig.hpp"
 
@@ -10,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -251,4 +254,111 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     CHECK(t_max > 0);
     CHECK(df <= 1e-12 * f_max);
     CHECK(dtq <= 1e-12 * t_max);
+}
+
+// Why: the AVX-512 loop has its own code for the rare branches of the law: the exact root for a
+// spring far out of the tangent plane (x = (n.s)^2/|s|^2 >= 1e-4), Coulomb sliding, contacts
+// that end, and pairs whose reaction crosses into another block. A settling bed hardly reaches
+// the first, so here the springs are set by hand, with large normal components and lengths on
+// both sides of the Coulomb limit, and the two loops must agree to the bit.
+TEST_CASE("AVX-512 and scalar loops agree bit for bit on springs out of the plane and sliding") {
+    if (!dem::simd::avx512_supported()) {
+        MESSAGE("this CPU has no AVX-512: only the scalar loop exists here");
+        return;
+    }
+    const std::size_t nx = 18, ny = 18, nz = 16, n = nx * ny * nz; // blocks of 2048
+    const double d = 5e-4, pitch = 0.9985 * d, dt = 1e-6;
+    auto make = [&](dem::simd::Kernel k) {
+        dem::simd::set_contact_kernel(k);
+        Domain dom;
+        dom.lo = {-0.05, -0.05, -0.05};
+        dom.hi = {0.05, 0.05, 0.05};
+        auto r = std::make_unique<Rig>(geldart_b_material(), n, dt,
+                                       std::array<bool, 6>{false, false, false, false, false, false},
+                                       std::array<double, 3>{0, 0, -9.81}, dom, 1e-4);
+        std::mt19937_64 g(7);
+        std::uniform_real_distribution<double> jit(-2e-6, 2e-6), vel(-0.05, 0.05), spin(-80, 80);
+        std::size_t i = 0;
+        for (std::size_t kz = 0; kz < nz; ++kz)
+            for (std::size_t ky = 0; ky < ny; ++ky)
+                for (std::size_t kx = 0; kx < nx; ++kx, ++i)
+                    r->set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
+                               double(kz) * pitch + jit(g)},
+                           {vel(g), vel(g), vel(g)}, d * (1 + 0.04 * jit(g) / 2e-6), 2525,
+                           {spin(g), spin(g), spin(g)});
+        r->build();
+        r->step(true);
+        return r;
+    };
+    const dem::simd::Kernel before = dem::simd::contact_kernel();
+    auto a = make(dem::simd::Kernel::scalar);
+    auto b = make(dem::simd::Kernel::avx512);
+    dem::simd::set_contact_kernel(before);
+    // The same hand-set springs in both: a tangential part of log-uniform length (1e-8 to 3e-6 m
+    // around the sliding threshold mu_f delta k_n/k_t ~ 1e-6 m) plus a normal part that puts x
+    // anywhere in [0, 0.8).
+    std::int64_t out_of_plane = 0, in_plane = 0, touching = 0;
+    for (auto* r : {a.get(), b.get()}) {
+        auto& h = r->w.get<dem::ContactHistory>();
+        const auto& nl = r->w.get<dem::NeighborList>();
+        REQUIRE(h.aligned_to == nl.generation);
+        std::mt19937_64 g(11);
+        std::uniform_real_distribution<double> u(0, 1);
+        out_of_plane = in_plane = touching = 0;
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e) {
+                if (!h.touching[e])
+                    continue;
+                const auto xi = r->x(i), xj = r->x(nl.index[e]);
+                dem::Vec3 nrm{xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]};
+                nrm = (1 / std::sqrt(dot(nrm, nrm))) * nrm;
+                const dem::Vec3 any{u(g) - 0.5, u(g) - 0.5, u(g) - 0.5};
+                dem::Vec3 t = any - dot(any, nrm) * nrm;
+                const double len = 1e-8 * std::pow(300.0, u(g));
+                t = (len / std::sqrt(dot(t, t))) * t;
+                // (n.s)^2 / |s|^2: a third by the series branch (< 1e-4), the rest by the root
+                const double x = u(g) < 0.3 ? 9e-5 * u(g) : 0.8 * u(g);
+                const dem::Vec3 s = t + (len * std::sqrt(x / (1 - x))) * nrm;
+                for (int k = 0; k < 3; ++k)
+                    h.spring[3 * e + k] = k == 0 ? s.x : k == 1 ? s.y : s.z;
+                out_of_plane += x >= 1e-4 ? 1 : 0;
+                in_plane += x < 1e-4 ? 1 : 0;
+                ++touching;
+            }
+    }
+    std::int64_t sliding = 0, contacts = 0;
+    for (int step = 0; step < 4; ++step) {
+        a->step(true);
+        b->step(true);
+        const auto& sa = a->w.get<dem::ParticleContactStats>();
+        const auto& sb = b->w.get<dem::ParticleContactStats>();
+        CHECK(sa.contacts == sb.contacts);
+        CHECK(sa.sliding == sb.sliding);
+        CHECK(sa.max_overlap_ratio == sb.max_overlap_ratio);
+        sliding += sa.sliding;
+        contacts += sa.contacts;
+    }
+    MESSAGE(touching << " contacts with hand-set springs, " << out_of_plane
+                     << " of them out of the plane, " << in_plane << " nearly in it; over 4 steps "
+                     << contacts
+                     << " evaluations, " << sliding << " sliding");
+    CHECK(out_of_plane > 1000);
+    CHECK(in_plane > 1000);
+    CHECK(sliding > 1000);
+    CHECK(contacts - sliding > 1000);
+    auto same = [](auto sa, auto sb) {
+        for (std::size_t q = 0; q < sa.size(); ++q)
+            for (int k = 0; k < 3; ++k)
+                if (std::memcmp(&sa(q, k), &sb(q, k), sizeof(double)) != 0)
+                    return false;
+        return true;
+    };
+    CHECK(same(a->w.span<particle::ContactForce>(), b->w.span<particle::ContactForce>()));
+    CHECK(same(a->w.span<particle::ContactTorque>(), b->w.span<particle::ContactTorque>()));
+    CHECK(same(a->w.span<particle::Position>(), b->w.span<particle::Position>()));
+    CHECK(same(a->w.span<particle::AngularVelocity>(), b->w.span<particle::AngularVelocity>()));
+    const auto& ha = a->w.get<dem::ContactHistory>();
+    const auto& hb = b->w.get<dem::ContactHistory>();
+    CHECK(ha.touching == hb.touching);
+    CHECK(std::memcmp(ha.spring.data(), hb.spring.data(), ha.spring.size() * sizeof(double)) == 0);
 }
