@@ -19,6 +19,33 @@
 using namespace fb;
 using namespace fb::test;
 
+namespace {
+// A dense cubic lattice of nearly touching spheres with random jitter, sizes, velocities and
+// spins: a contact-rich state for comparing contact loops.
+struct Jitter {
+    std::uint64_t seed;
+    double position;  // uniform in +-position [m]
+    double velocity;  // each component uniform in +-velocity [m/s]
+    double spin;      // each component uniform in +-spin [rad/s]
+    double size;      // d = d0 (1 + size u), u uniform in [-1, 1]
+};
+
+void jittered_lattice(Rig& r, std::array<std::size_t, 3> cells, double d, double pitch,
+                      const Jitter& j) {
+    std::mt19937_64 g(j.seed);
+    std::uniform_real_distribution<double> jit(-j.position, j.position),
+        vel(-j.velocity, j.velocity), spin(-j.spin, j.spin);
+    std::size_t i = 0;
+    for (std::size_t kz = 0; kz < cells[2]; ++kz)
+        for (std::size_t ky = 0; ky < cells[1]; ++ky)
+            for (std::size_t kx = 0; kx < cells[0]; ++kx, ++i)
+                r.set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
+                          double(kz) * pitch + jit(g)},
+                      {vel(g), vel(g), vel(g)}, d * (1 + j.size * jit(g) / j.position), 2525,
+                      {spin(g), spin(g), spin(g)});
+}
+} // namespace
+
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
 // for a polydisperse bed. Each row lists the pairs touching at the build first.
 TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
@@ -186,16 +213,7 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     dom.hi = {0.05, 0.05, 0.05};
     Rig r(geldart_b_material(), n, dt, {false, false, false, false, false, false}, {0, 0, 0}, dom,
           1e-4);
-    std::mt19937_64 g(3);
-    std::uniform_real_distribution<double> jit(-1e-6, 1e-6), vel(-0.02, 0.02), spin(-50, 50);
-    std::size_t i = 0;
-    for (std::size_t kz = 0; kz < nz; ++kz)
-        for (std::size_t ky = 0; ky < ny; ++ky)
-            for (std::size_t kx = 0; kx < nx; ++kx, ++i)
-                r.set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
-                          double(kz) * pitch + jit(g)},
-                      {vel(g), vel(g), vel(g)}, d * (1 + 0.02 * jit(g) / 1e-6), 2525,
-                      {spin(g), spin(g), spin(g)});
+    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02});
     r.build();
     // The state the contact loop sees: the half kick is zero (no force yet, no gravity), so the
     // velocities are these and the positions move by v dt.
@@ -276,16 +294,7 @@ TEST_CASE("AVX-512 and scalar loops agree bit for bit on springs out of the plan
         auto r = std::make_unique<Rig>(geldart_b_material(), n, dt,
                                        std::array<bool, 6>{false, false, false, false, false, false},
                                        std::array<double, 3>{0, 0, -9.81}, dom, 1e-4);
-        std::mt19937_64 g(7);
-        std::uniform_real_distribution<double> jit(-2e-6, 2e-6), vel(-0.05, 0.05), spin(-80, 80);
-        std::size_t i = 0;
-        for (std::size_t kz = 0; kz < nz; ++kz)
-            for (std::size_t ky = 0; ky < ny; ++ky)
-                for (std::size_t kx = 0; kx < nx; ++kx, ++i)
-                    r->set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
-                               double(kz) * pitch + jit(g)},
-                           {vel(g), vel(g), vel(g)}, d * (1 + 0.04 * jit(g) / 2e-6), 2525,
-                           {spin(g), spin(g), spin(g)});
+        jittered_lattice(*r, {nx, ny, nz}, d, pitch, {7, 2e-6, 0.05, 80, 0.04});
         r->build();
         r->step(true);
         return r;
