@@ -4,6 +4,7 @@
 #include "systems/dem/contacts_avx512.hpp"
 
 #include "engine/errors.hpp"
+#include "systems/dem/vec3.hpp"
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -67,6 +68,14 @@ std::string_view kernel_name(Kernel k) noexcept {
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FB_AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq")))
+// The stages that fill and read a chunk are compiled as opaque units (noipa): no inlining into
+// each other and no interprocedural assumptions about the chunk between them. Why: with
+// accumulate_walls inlined into lsd_walls_avx512, GCC 12 at -O1 and above deleted its whole
+// loop (every wall force and spring lost; -O0 kept it, and so did dropping the spring
+// write-back `a.spring[3 * w][i]`, or -fno-ipa-modref -fno-ipa-pure-const -fno-ipa-reference
+// together). The cause inside GCC was not pinned down; a call per chunk of 256 contacts costs
+// nothing, and the tests compare every bit against the scalar loops.
+#define FB_AVX512_STAGE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), noipa))
 #define FB_AVX512_INLINE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline)) inline
 
 namespace {
@@ -111,16 +120,86 @@ FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
 }
 
-// Evaluate contacts [0, n) of the chunk: springs written back, forces and torque arms stored.
-FB_AVX512 void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdConstants& law,
-                        double dt, ContactStats& acc) {
-    const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+// LinearSpringDashpot::evaluate on eight lanes, operation for operation, for the lanes of m:
+// in n (unit normal), v (v_rel), delta, m_ab, mu_f (per lane: a frictionless wall has 0) and the
+// stored spring s; out the new spring s, the tangential force ft and f_n (force = ft - f_n n).
+// Returns the sliding lanes.
+FB_AVX512_INLINE __mmask8 lsd_lanes(const LsdConstants& law, double dt, __mmask8 m, __m512d mu_f,
+                                    __m512d n0, __m512d n1, __m512d n2, __m512d v0, __m512d v1,
+                                    __m512d v2, __m512d delta, __m512d m_ab, __m512d& s0,
+                                    __m512d& s1, __m512d& s2, __m512d& ft0, __m512d& ft1,
+                                    __m512d& ft2, __m512d& f_n) {
     const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
     const __m512d h = _mm512_set1_pd(dt);
     const __m512d k_n = _mm512_set1_pd(law.k_n), neg_k_t = _mm512_set1_pd(-law.k_t);
-    const __m512d mu_f = _mm512_set1_pd(law.mu_f), c_n = _mm512_set1_pd(law.c_n),
-                  c_t = _mm512_set1_pd(law.c_t);
+    const __m512d c_n = _mm512_set1_pd(law.c_n), c_t = _mm512_set1_pd(law.c_t);
     const __m512d neg_inv_k_t = _mm512_set1_pd(-1.0 / law.k_t);
+    // The law: v_n = n . v_rel, v_t = v_rel - v_n n.
+    const __m512d v_n = dot(n0, n1, n2, v0, v1, v2);
+    const __m512d vt0 = sub(v0, mul(v_n, n0)), vt1 = sub(v1, mul(v_n, n1)),
+                  vt2 = sub(v2, mul(v_n, n2));
+    // Rotation into the tangent plane, for s2_old > 0 only.
+    const __m512d s2_old = dot(s0, s1, s2, s0, s1, s2);
+    const __mmask8 has = _mm512_mask_cmp_pd_mask(m, s2_old, zero, _CMP_GT_OQ);
+    if (has) {
+        const __m512d inv_s2 = _mm512_div_pd(one, s2_old);
+        const __m512d s_n = dot(n0, n1, n2, s0, s1, s2);
+        const __m512d p0 = sub(s0, mul(s_n, n0)), p1 = sub(s1, mul(s_n, n1)),
+                      p2 = sub(s2, mul(s_n, n2)); // spring -= s_n * n
+        const __m512d x = mul(mul(s_n, s_n), inv_s2);
+        // 1 + x (0.5 + x (0.375 + x 0.3125))
+        const __m512d g = add(
+            one, mul(x, add(_mm512_set1_pd(0.5),
+                            mul(x, add(_mm512_set1_pd(0.375),
+                                       mul(x, _mm512_set1_pd(0.3125)))))));
+        const __mmask8 small = _mm512_mask_cmp_pd_mask(has, x, _mm512_set1_pd(1e-4), _CMP_LT_OQ);
+        const __mmask8 big = has & __mmask8(~small);
+        // Lanes with a spring: projected; the series where x is small.
+        s0 = _mm512_mask_blend_pd(has, s0, p0);
+        s1 = _mm512_mask_blend_pd(has, s1, p1);
+        s2 = _mm512_mask_blend_pd(has, s2, p2);
+        s0 = _mm512_mask_mul_pd(s0, small, g, p0);
+        s1 = _mm512_mask_mul_pd(s1, small, g, p1);
+        s2 = _mm512_mask_mul_pd(s2, small, g, p2);
+        if (big) { // the exact root: rare (a turn of more than ~0.6 degrees in one step)
+            const __m512d s2_new = dot(p0, p1, p2, p0, p1, p2);
+            const __mmask8 nz = _mm512_mask_cmp_pd_mask(big, s2_new, zero, _CMP_GT_OQ);
+            const __m512d r = _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new));
+            s0 = _mm512_mask_mul_pd(s0, nz, r, p0);
+            s1 = _mm512_mask_mul_pd(s1, nz, r, p1);
+            s2 = _mm512_mask_mul_pd(s2, nz, r, p2);
+        }
+    }
+    s0 = add(s0, mul(h, vt0)); // spring += dt * v_t
+    s1 = add(s1, mul(h, vt1));
+    s2 = add(s2, mul(h, vt2));
+    const __m512d sqrt_m = _mm512_sqrt_pd(m_ab);
+    const __m512d eta_n = mul(c_n, sqrt_m), eta_t = mul(c_t, sqrt_m);
+    f_n = add(mul(k_n, delta), mul(eta_n, v_n));
+    // f_t = -k_t spring - eta_t v_t
+    ft0 = sub(mul(neg_k_t, s0), mul(eta_t, vt0));
+    ft1 = sub(mul(neg_k_t, s1), mul(eta_t, vt1));
+    ft2 = sub(mul(neg_k_t, s2), mul(eta_t, vt2));
+    const __m512d limit = mul(mu_f, _mm512_abs_pd(f_n));
+    const __m512d ftt = dot(ft0, ft1, ft2, ft0, ft1, ft2);
+    const __mmask8 slide = _mm512_mask_cmp_pd_mask(m, ftt, mul(limit, limit), _CMP_GT_OQ);
+    if (slide) { // Coulomb: scale F_t to the limit, reset the spring to match it
+        const __m512d r = _mm512_div_pd(limit, _mm512_sqrt_pd(ftt));
+        ft0 = _mm512_mask_mul_pd(ft0, slide, r, ft0);
+        ft1 = _mm512_mask_mul_pd(ft1, slide, r, ft1);
+        ft2 = _mm512_mask_mul_pd(ft2, slide, r, ft2);
+        s0 = _mm512_mask_mul_pd(s0, slide, neg_inv_k_t, add(ft0, mul(eta_t, vt0)));
+        s1 = _mm512_mask_mul_pd(s1, slide, neg_inv_k_t, add(ft1, mul(eta_t, vt1)));
+        s2 = _mm512_mask_mul_pd(s2, slide, neg_inv_k_t, add(ft2, mul(eta_t, vt2)));
+    }
+    return slide;
+}
+
+// Evaluate contacts [0, n) of the chunk: springs written back, forces and torque arms stored.
+FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdConstants& law,
+                        double dt, ContactStats& acc) {
+    const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+    const __m512d one = _mm512_set1_pd(1.0), mu_f = _mm512_set1_pd(law.mu_f);
     double max_ratio = acc.max_overlap_ratio;
     for (int k = 0; k < n; k += lanes) {
         const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
@@ -149,66 +228,11 @@ FB_AVX512 void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdConstan
         const __m512d delta = sub(add(ri, rj), dist); // rsum - dist
         const __m512d m_ab =
             _mm512_div_pd(one, add(_mm512_loadu_pd(c.imi + k), gather(m, jv, a.inv_mass)));
-        // The law: v_n = n . v_rel, v_t = v_rel - v_n n.
-        const __m512d v_n = dot(n0, n1, n2, v0, v1, v2);
-        const __m512d vt0 = sub(v0, mul(v_n, n0)), vt1 = sub(v1, mul(v_n, n1)),
-                      vt2 = sub(v2, mul(v_n, n2));
         __m512d s0 = _mm512_loadu_pd(c.s0 + k), s1 = _mm512_loadu_pd(c.s1 + k),
                 s2 = _mm512_loadu_pd(c.s2 + k);
-        // Rotation into the tangent plane, for s2_old > 0 only.
-        const __m512d s2_old = dot(s0, s1, s2, s0, s1, s2);
-        const __mmask8 has = _mm512_mask_cmp_pd_mask(m, s2_old, zero, _CMP_GT_OQ);
-        if (has) {
-            const __m512d inv_s2 = _mm512_div_pd(one, s2_old);
-            const __m512d s_n = dot(n0, n1, n2, s0, s1, s2);
-            const __m512d p0 = sub(s0, mul(s_n, n0)), p1 = sub(s1, mul(s_n, n1)),
-                          p2 = sub(s2, mul(s_n, n2)); // spring -= s_n * n
-            const __m512d x = mul(mul(s_n, s_n), inv_s2);
-            // 1 + x (0.5 + x (0.375 + x 0.3125))
-            const __m512d g = add(
-                one, mul(x, add(_mm512_set1_pd(0.5),
-                                mul(x, add(_mm512_set1_pd(0.375),
-                                           mul(x, _mm512_set1_pd(0.3125)))))));
-            const __mmask8 small = _mm512_mask_cmp_pd_mask(has, x, _mm512_set1_pd(1e-4), _CMP_LT_OQ);
-            const __mmask8 big = has & __mmask8(~small);
-            // Lanes with a spring: projected; the series where x is small.
-            s0 = _mm512_mask_blend_pd(has, s0, p0);
-            s1 = _mm512_mask_blend_pd(has, s1, p1);
-            s2 = _mm512_mask_blend_pd(has, s2, p2);
-            s0 = _mm512_mask_mul_pd(s0, small, g, p0);
-            s1 = _mm512_mask_mul_pd(s1, small, g, p1);
-            s2 = _mm512_mask_mul_pd(s2, small, g, p2);
-            if (big) { // the exact root: rare (a turn of more than ~0.6 degrees in one step)
-                const __m512d s2_new = dot(p0, p1, p2, p0, p1, p2);
-                const __mmask8 nz = _mm512_mask_cmp_pd_mask(big, s2_new, zero, _CMP_GT_OQ);
-                const __m512d r = _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new));
-                s0 = _mm512_mask_mul_pd(s0, nz, r, p0);
-                s1 = _mm512_mask_mul_pd(s1, nz, r, p1);
-                s2 = _mm512_mask_mul_pd(s2, nz, r, p2);
-            }
-        }
-        s0 = add(s0, mul(h, vt0)); // spring += dt * v_t
-        s1 = add(s1, mul(h, vt1));
-        s2 = add(s2, mul(h, vt2));
-        const __m512d sqrt_m = _mm512_sqrt_pd(m_ab);
-        const __m512d eta_n = mul(c_n, sqrt_m), eta_t = mul(c_t, sqrt_m);
-        const __m512d f_n = add(mul(k_n, delta), mul(eta_n, v_n));
-        // f_t = -k_t spring - eta_t v_t
-        __m512d ft0 = sub(mul(neg_k_t, s0), mul(eta_t, vt0));
-        __m512d ft1 = sub(mul(neg_k_t, s1), mul(eta_t, vt1));
-        __m512d ft2 = sub(mul(neg_k_t, s2), mul(eta_t, vt2));
-        const __m512d limit = mul(mu_f, _mm512_abs_pd(f_n));
-        const __m512d ftt = dot(ft0, ft1, ft2, ft0, ft1, ft2);
-        const __mmask8 slide = _mm512_mask_cmp_pd_mask(m, ftt, mul(limit, limit), _CMP_GT_OQ);
-        if (slide) { // Coulomb: scale F_t to the limit, reset the spring to match it
-            const __m512d r = _mm512_div_pd(limit, _mm512_sqrt_pd(ftt));
-            ft0 = _mm512_mask_mul_pd(ft0, slide, r, ft0);
-            ft1 = _mm512_mask_mul_pd(ft1, slide, r, ft1);
-            ft2 = _mm512_mask_mul_pd(ft2, slide, r, ft2);
-            s0 = _mm512_mask_mul_pd(s0, slide, neg_inv_k_t, add(ft0, mul(eta_t, vt0)));
-            s1 = _mm512_mask_mul_pd(s1, slide, neg_inv_k_t, add(ft1, mul(eta_t, vt1)));
-            s2 = _mm512_mask_mul_pd(s2, slide, neg_inv_k_t, add(ft2, mul(eta_t, vt2)));
-        }
+        __m512d ft0, ft1, ft2, f_n;
+        const __mmask8 slide = lsd_lanes(law, dt, m, mu_f, n0, n1, n2, v0, v1, v2, delta, m_ab,
+                                         s0, s1, s2, ft0, ft1, ft2, f_n);
         _mm512_storeu_pd(c.s0 + k, s0); // written to the history by accumulate()
         _mm512_storeu_pd(c.s1 + k, s1);
         _mm512_storeu_pd(c.s2 + k, s2);
@@ -241,7 +265,7 @@ FB_AVX512_INLINE void flush_row(const BlockArrays& a, const Row& r) {
     a.t2[r.i] += r.c2;
 }
 
-FB_AVX512 void accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t end,
+FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t end,
                           Row& row) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     for (int q = 0; q < n; ++q) {
@@ -397,10 +421,154 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     return acc;
 }
 
+namespace {
+
+// Wall contacts of a run of near-wall particles, compacted, and their results.
+struct WallChunk {
+    alignas(64) std::uint32_t i[chunk_cap + lanes];
+    alignas(64) std::uint8_t wall[chunk_cap + lanes];
+    alignas(64) double delta[chunk_cap + lanes], d[chunk_cap + lanes], m[chunk_cap + lanes];
+    alignas(64) double mu[chunk_cap + lanes];
+    alignas(64) double n0[chunk_cap + lanes], n1[chunk_cap + lanes], n2[chunk_cap + lanes];
+    alignas(64) double v0[chunk_cap + lanes], v1[chunk_cap + lanes], v2[chunk_cap + lanes];
+    alignas(64) double s0[chunk_cap + lanes], s1[chunk_cap + lanes], s2[chunk_cap + lanes];
+    alignas(64) double F0[chunk_cap + lanes], F1[chunk_cap + lanes], F2[chunk_cap + lanes];
+    alignas(64) double T0[chunk_cap + lanes], T1[chunk_cap + lanes], T2[chunk_cap + lanes];
+};
+
+FB_AVX512_STAGE void evaluate_walls(WallChunk& c, int n, const LsdConstants& law, double dt,
+                              ContactStats& acc) {
+    double max_ratio = acc.max_overlap_ratio;
+    for (int k = 0; k < n; k += lanes) {
+        const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
+        const __m512d delta = _mm512_maskz_loadu_pd(m, c.delta + k);
+        const __m512d n0 = _mm512_maskz_loadu_pd(m, c.n0 + k), n1 = _mm512_maskz_loadu_pd(m, c.n1 + k),
+                      n2 = _mm512_maskz_loadu_pd(m, c.n2 + k);
+        __m512d s0 = _mm512_maskz_loadu_pd(m, c.s0 + k), s1 = _mm512_maskz_loadu_pd(m, c.s1 + k),
+                s2 = _mm512_maskz_loadu_pd(m, c.s2 + k);
+        __m512d ft0, ft1, ft2, f_n;
+        const __mmask8 slide = lsd_lanes(
+            law, dt, m, _mm512_maskz_loadu_pd(m, c.mu + k), n0, n1, n2,
+            _mm512_maskz_loadu_pd(m, c.v0 + k), _mm512_maskz_loadu_pd(m, c.v1 + k),
+            _mm512_maskz_loadu_pd(m, c.v2 + k), delta, _mm512_maskz_loadu_pd(m, c.m + k), s0, s1,
+            s2, ft0, ft1, ft2, f_n);
+        _mm512_storeu_pd(c.s0 + k, s0);
+        _mm512_storeu_pd(c.s1 + k, s1);
+        _mm512_storeu_pd(c.s2 + k, s2);
+        _mm512_storeu_pd(c.F0 + k, sub(ft0, mul(f_n, n0)));
+        _mm512_storeu_pd(c.F1 + k, sub(ft1, mul(f_n, n1)));
+        _mm512_storeu_pd(c.F2 + k, sub(ft2, mul(f_n, n2)));
+        _mm512_storeu_pd(c.T0 + k, ft0);
+        _mm512_storeu_pd(c.T1 + k, ft1);
+        _mm512_storeu_pd(c.T2 + k, ft2);
+        const __m512d ratio = _mm512_div_pd(delta, _mm512_maskz_loadu_pd(m, c.d + k)); // delta / d_i
+        max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
+        acc.contacts += std::popcount(static_cast<unsigned>(m));
+        acc.sliding += std::popcount(static_cast<unsigned>(slide));
+    }
+    acc.max_overlap_ratio = max_ratio;
+}
+
+// The results in the scalar loop's order: per particle its walls in increasing order, summed
+// into accumulators that phase 1 set to zero.
+FB_AVX512_STAGE void accumulate_walls(const WallChunk& c, int n, const WallArrays& in) {
+    const WallArrays a = in;
+    for (int q = 0; q < n; ++q) {
+        const std::uint32_t i = c.i[q];
+        const int w = c.wall[q];
+        a.spring[3 * w][i] = c.s0[q];
+        a.spring[3 * w + 1][i] = c.s1[q];
+        a.spring[3 * w + 2][i] = c.s2[q];
+        a.f0[i] += c.F0[q];
+        a.f1[i] += c.F1[q];
+        a.f2[i] += c.F2[q];
+        // cross(ri * nrm, F_t), as Vec3 computes it
+        const double ri = 0.5 * c.d[q];
+        const double r0 = ri * c.n0[q], r1 = ri * c.n1[q], r2 = ri * c.n2[q];
+        a.t0[i] += r1 * c.T2[q] - r2 * c.T1[q];
+        a.t1[i] += r2 * c.T0[q] - r0 * c.T2[q];
+        a.t2[i] += r0 * c.T1[q] - r1 * c.T0[q];
+    }
+}
+
+} // namespace
+
+FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants& law, double dt,
+                                        const std::uint32_t* near, std::size_t begin,
+                                        std::size_t end, ContactStats acc) {
+    const WallArrays a = in; // a local copy: the stores below cannot alias its pointers
+    WallChunk c;
+    int cnt = 0;
+    const double* xc[3] = {a.x0, a.x1, a.x2};
+    for (std::size_t q = begin; q != end; ++q) {
+        if (cnt > chunk_cap - 6) {
+            evaluate_walls(c, cnt, law, dt, acc);
+            accumulate_walls(c, cnt, a);
+            cnt = 0;
+        }
+        const std::size_t i = near[q];
+        const double ri = 0.5 * a.dia[i];
+        std::uint8_t bits = a.mask[i];
+        a.f0[i] = a.f1[i] = a.f2[i] = 0.0; // the scalar loop's fi, ti start at zero
+        a.t0[i] = a.t1[i] = a.t2[i] = 0.0;
+        for (int wall = 0; wall < 6; ++wall) {
+            if (!a.present[wall])
+                continue;
+            const int ax = wall / 2;
+            const bool hi = (wall % 2) == 1;
+            const double gap = hi ? a.hi[ax] - xc[ax][i] : xc[ax][i] - a.lo[ax];
+            const double delta = ri - gap;
+            const auto bit = static_cast<std::uint8_t>(1u << wall);
+            if (delta <= 0 && !(bits & bit))
+                continue;
+            double* s0 = a.spring[3 * wall];
+            double* s1 = a.spring[3 * wall + 1];
+            double* s2 = a.spring[3 * wall + 2];
+            if (delta <= 0) { // contact ended: the spring resets
+                s0[i] = s1[i] = s2[i] = 0.0;
+                bits = static_cast<std::uint8_t>(bits & ~bit);
+                continue;
+            }
+            bits = static_cast<std::uint8_t>(bits | bit);
+            Vec3 nrm{};
+            (ax == 0 ? nrm.x : ax == 1 ? nrm.y : nrm.z) = hi ? 1.0 : -1.0;
+            const Vec3 vi{a.u0[i], a.u1[i], a.u2[i]};
+            const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};
+            const Vec3 v = vi + cross(wi, ri * nrm);
+            c.i[cnt] = static_cast<std::uint32_t>(i);
+            c.wall[cnt] = static_cast<std::uint8_t>(wall);
+            c.delta[cnt] = delta;
+            c.d[cnt] = a.dia[i];
+            c.m[cnt] = a.mass[i];
+            c.mu[cnt] = a.frictionless[wall] ? 0.0 : law.mu_f;
+            c.n0[cnt] = nrm.x;
+            c.n1[cnt] = nrm.y;
+            c.n2[cnt] = nrm.z;
+            c.v0[cnt] = v.x;
+            c.v1[cnt] = v.y;
+            c.v2[cnt] = v.z;
+            c.s0[cnt] = s0[i];
+            c.s1[cnt] = s1[i];
+            c.s2[cnt] = s2[i];
+            ++cnt;
+        }
+        a.mask[i] = bits;
+    }
+    if (cnt > 0) {
+        evaluate_walls(c, cnt, law, dt, acc);
+        accumulate_walls(c, cnt, a);
+    }
+    return acc;
+}
+
 #else
 ContactStats lsd_block_avx512(const BlockArrays&, const LsdConstants&, double, std::size_t,
                               std::size_t, ContactStats acc) {
     return acc; // never called: avx512_supported() is false off x86-64
+}
+ContactStats lsd_walls_avx512(const WallArrays&, const LsdConstants&, double,
+                              const std::uint32_t*, std::size_t, std::size_t, ContactStats acc) {
+    return acc; // never called
 }
 #endif
 

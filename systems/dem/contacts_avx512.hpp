@@ -1,6 +1,7 @@
 #pragma once
 // The particle-particle loop of ParticleContacts for the linear spring-dashpot law, eight
-// contacts at a time with AVX-512, for one contact block. Why: the scalar loop waits on one
+// contacts at a time with AVX-512, for one contact block (and the particle-wall loop of
+// WallContacts the same way, below). Why: the scalar loop waits on one
 // contact's chain of roots and divisions (normal -> spring projection -> Coulomb -> force) and
 // on a mispredicted "touching?" branch for every other list entry; here the touching entries of
 // a chunk of rows are first compacted (no branch), then evaluated in 8-wide vectors, then their
@@ -55,5 +56,21 @@ struct BlockArrays {
 [[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a, const LsdConstants& law,
                                             double dt, std::size_t begin, std::size_t end,
                                             ContactStats acc);
+
+// The particle-wall loop of WallContacts for the same law, over near-wall particles
+// near[begin, end): the scalar loop's arithmetic and sums in its order, bit-identical.
+struct WallArrays {
+    const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;
+    const double *dia, *mass;
+    double* spring[18];   // WallSpring: x y z of wall w in columns 3 w .. 3 w + 2
+    std::uint8_t* mask;   // WallContactMask
+    double *f0, *f1, *f2, *t0, *t1, *t2;
+    double lo[3], hi[3];  // the domain's walls
+    bool present[6], frictionless[6];
+};
+
+[[nodiscard]] ContactStats lsd_walls_avx512(const WallArrays& a, const LsdConstants& law,
+                                            double dt, const std::uint32_t* near,
+                                            std::size_t begin, std::size_t end, ContactStats acc);
 
 } // namespace fb::dem::simd

@@ -14,11 +14,14 @@
 #include "engine/access.hpp"
 #include "engine/step_context.hpp"
 #include "systems/dem/contact_law.hpp"
+#include "systems/dem/contacts_avx512.hpp"
+#include "systems/dem/linear_spring_dashpot.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <type_traits>
 #include <vector>
 
 namespace fb::dem {
@@ -40,6 +43,10 @@ public:
             slip.mu_f = 0;
             slip_laws_.emplace_back(slip);
         }
+        // As for the particle pairs: a vector form of this loop for this law and one material,
+        // bit-identical to the loop below (contacts_avx512.hpp).
+        if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>)
+            avx512_ = laws_.size() == 1 && simd::contact_kernel() == simd::Kernel::avx512;
     }
 
     template <class V>
@@ -69,7 +76,33 @@ public:
             size_ = f.size();
         }
         const std::uint32_t* near = nl.near_wall.data();
+        simd::WallArrays wa{};
+        if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
+            if (avx512_) {
+                wa = {x.comp(0), x.comp(1), x.comp(2), u.comp(0), u.comp(1), u.comp(2),
+                      w.comp(0), w.comp(1), w.comp(2), d.comp(0), m.comp(0), {}, mask.comp(0),
+                      f.comp(0), f.comp(1), f.comp(2), t.comp(0), t.comp(1), t.comp(2), {}, {},
+                      {}, {}};
+                for (int k = 0; k < 18; ++k)
+                    wa.spring[k] = spr.comp(k);
+                for (int k = 0; k < 3; ++k) {
+                    wa.lo[k] = dom.lo[k];
+                    wa.hi[k] = dom.hi[k];
+                }
+                for (int k = 0; k < 6; ++k) {
+                    wa.present[k] = walls.present[k];
+                    wa.frictionless[k] = walls.frictionless[k];
+                }
+            }
+        }
         auto body = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+            if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
+                if (avx512_) {
+                    const Law& l = laws_[0];
+                    return simd::lsd_walls_avx512(wa, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
+                                                  dt, near, r.begin(), r.end(), acc);
+                }
+            }
             for (std::size_t q = r.begin(); q != r.end(); ++q) {
                 const std::size_t i = near[q];
                 const double ri = 0.5 * d[i];
@@ -142,6 +175,7 @@ public:
 private:
     std::vector<Law> laws_;
     std::vector<Law> slip_laws_; // the same with mu_f = 0, for Walls::frictionless
+    bool avx512_ = false;
     std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
     std::size_t size_ = 0;
 };
