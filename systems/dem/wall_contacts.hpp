@@ -8,6 +8,8 @@
 // A wall marked Walls::frictionless uses the particle's wall law with mu_f = 0.
 // Only the particles of NeighborList::near_wall are visited (those that can reach a wall before
 // the next list build); the others hold a zero wall force and torque, set once per list build.
+// With the linear spring-dashpot and one material the loop runs in AVX-512 where the CPU has it
+// (contacts_avx512.hpp), with the same bits.
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
