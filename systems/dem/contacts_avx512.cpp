@@ -5,6 +5,7 @@
 
 #include "engine/errors.hpp"
 #include "systems/dem/vec3.hpp"
+#include "systems/dem/wall_geometry.hpp"
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -515,9 +516,7 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
             if (!a.present[wall])
                 continue;
             const int ax = wall / 2;
-            const bool hi = (wall % 2) == 1;
-            const double gap = hi ? a.hi[ax] - xc[ax][i] : xc[ax][i] - a.lo[ax];
-            const double delta = ri - gap;
+            const double delta = wall_overlap(wall, xc[ax][i], a.lo[ax], a.hi[ax], ri);
             const auto bit = static_cast<std::uint8_t>(1u << wall);
             if (delta <= 0 && !(bits & bit))
                 continue;
@@ -530,8 +529,7 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
                 continue;
             }
             bits = static_cast<std::uint8_t>(bits | bit);
-            Vec3 nrm{};
-            (ax == 0 ? nrm.x : ax == 1 ? nrm.y : nrm.z) = hi ? 1.0 : -1.0;
+            const Vec3 nrm = wall_normal(wall);
             const Vec3 vi{a.u0[i], a.u1[i], a.u2[i]};
             const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};
             const Vec3 v = vi + cross(wi, ri * nrm);

@@ -18,6 +18,7 @@
 #include "systems/dem/contact_law.hpp"
 #include "systems/dem/contacts_avx512.hpp"
 #include "systems/dem/linear_spring_dashpot.hpp"
+#include "systems/dem/wall_geometry.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -114,9 +115,7 @@ public:
                     if (!walls.present[wall])
                         continue;
                     const int a = wall / 2;
-                    const bool hi = (wall % 2) == 1;
-                    const double gap = hi ? dom.hi[a] - xc[a][i] : xc[a][i] - dom.lo[a];
-                    const double delta = ri - gap;
+                    const double delta = wall_overlap(wall, xc[a][i], dom.lo[a], dom.hi[a], ri);
                     const auto bit = static_cast<std::uint8_t>(1u << wall);
                     if (delta <= 0 && !(bits & bit))
                         continue; // the common case: away from this wall, spring already zero
@@ -129,8 +128,7 @@ public:
                         continue;
                     }
                     bits = static_cast<std::uint8_t>(bits | bit);
-                    Vec3 nrm{};
-                    (a == 0 ? nrm.x : a == 1 ? nrm.y : nrm.z) = hi ? 1.0 : -1.0;
+                    const Vec3 nrm = wall_normal(wall);
                     const Vec3 vi{u(i, 0), u(i, 1), u(i, 2)};
                     const Vec3 wi{w(i, 0), w(i, 1), w(i, 2)};
                     contact::Pair p{delta, nrm, vi + cross(wi, ri * nrm), m[i]};
