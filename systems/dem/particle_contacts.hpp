@@ -63,11 +63,6 @@ public:
             avx512_ = count_ == 1 && simd::contact_kernel() == simd::Kernel::avx512;
     }
 
-    // Which loop evaluates the contacts (the bench prints it).
-    [[nodiscard]] simd::Kernel kernel() const noexcept {
-        return avx512_ ? simd::Kernel::avx512 : simd::Kernel::scalar;
-    }
-
     template <class V>
     void run(const StepContext& ctx, V& v) {
         auto x = v.template get<particle::Position>();
