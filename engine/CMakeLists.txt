@@ -6,6 +6,7 @@ add_library(fb_engine STATIC
   params.cpp
   checkpoint.cpp
   simulation.cpp
+  simd_kernel.cpp
   io/csv.cpp
   io/vtk.cpp
   io/png.cpp

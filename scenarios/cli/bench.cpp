@@ -1,6 +1,7 @@
 #include "scenarios/cli/bench.hpp"
 
 #include "components/gas_fields.hpp"
+#include "systems/coupling/drag_avx512.hpp"
 #include "systems/dem/contacts_avx512.hpp"
 
 #include <nlohmann/json.hpp>
@@ -78,11 +79,14 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
     const auto timings = sim->schedule().timings();
-    // The contact loop this process uses (FLUIDBED_CONTACT_KERNEL; same results, other speed).
-    const std::string kernel(dem::simd::kernel_name(dem::simd::contact_kernel()));
+    // The contact and drag loops this process uses (FLUIDBED_CONTACT_KERNEL,
+    // FLUIDBED_DRAG_KERNEL; same results, other speed).
+    const std::string kernel(fb::simd::kernel_name(dem::simd::contact_kernel()));
+    const std::string drag_kernel(fb::simd::kernel_name(coupling::simd::drag_kernel()));
     std::printf("scenario %s | commit %s | threads %d | particles %zu | cells %zu | %s | "
-                "contact kernel %s\n",
-                name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str(), kernel.c_str());
+                "contact kernel %s | drag kernel %s\n",
+                name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str(), kernel.c_str(),
+                drag_kernel.c_str());
     std::printf("%-40s %10s %12s %12s %8s\n", "system", "calls", "total [s]", "mean [us]",
                 "share");
     for (const auto& t : timings) {
@@ -124,6 +128,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["peak_rss_mib"] = peak_rss_mib();
     j["machine"] = {{"host", host()}, {"cpu", cpu_model()}};
     j["contact_kernel"] = kernel;
+    j["drag_kernel"] = drag_kernel;
     for (const auto& spec : p.specs())
         j["params"][spec.key] = p.str(spec.key);
     for (const auto& t : timings)

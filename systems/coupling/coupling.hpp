@@ -54,6 +54,7 @@
 #include "engine/step_context.hpp"
 #include "engine/view.hpp"
 #include "engine/world.hpp"
+#include "systems/coupling/drag_avx512.hpp"
 #include "systems/coupling/drag_laws.hpp"
 
 #include <algorithm>
@@ -63,6 +64,7 @@
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace fb::coupling {
@@ -260,6 +262,10 @@ public:
         if (interval_ < 1)
             throw ConfigError("coupling.drag_interval", std::to_string(interval_),
                               "an integer >= 1 (particle sub-steps between drag evaluations)");
+        // The vector loop (drag_avx512.hpp) covers the default setting; it gives the scalar
+        // loop's bits, so the choice only changes the speed.
+        avx512_ = interval_ == 1 && scheme_ == MappingScheme::trilinear &&
+                  simd::drag_kernel() == fb::simd::Kernel::avx512;
     }
 
     template <class V>
@@ -327,7 +333,25 @@ private:
         }
         double* __restrict HK = held_k_.data();
         double* __restrict HU = held_u_.data();
+        simd::LawLanes lanes;
+        simd::DragArrays arrays{};
+        if (avx512_) {
+            if constexpr (std::is_same_v<Law, drag::Ergun1952>)
+                lanes.kind = simd::LawLanes::Kind::ergun;
+            if constexpr (std::is_same_v<Law, drag::GidaspowCombined>) {
+                lanes.kind = simd::LawLanes::Kind::gidaspow;
+                lanes.eps_switch = law.eps_switch;
+            }
+            lanes.law = &law;
+            lanes.coefficient = [](const void* l, double e, double r, double m, double d,
+                                   double sl) { return static_cast<const Law*>(l)->coefficient(e, r, m, d, sl); };
+            arrays = {X[0], X[1], X[2], Vp[0], Vp[1], Vp[2], D,
+                      reinterpret_cast<const double*>(cell), FD[0], FD[1], FD[2], FP[0], FP[1], FP[2],
+                      FM[0], FM[1], FM[2], KM};
+        }
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
+            if (avx512_)
+                b = simd::drag_rows_avx512(arrays, g, lanes, first, inv_n, b, e);
             for (std::size_t a = b; a < e; ++a) {
                 const Stencil s = Stencil::at(g, X[0][a], X[1][a], X[2][a], scheme_);
                 // Per axis: the two (clamped) cell indices and their weights, as in for_each.
@@ -408,10 +432,12 @@ private:
         });
     }
 
+    static_assert(sizeof(CellRecord) == 10 * sizeof(double)); // the vector loop's record
     std::vector<CellRecord> cells_; // per gas step, rebuilt on sub-step 0
     drag::DragModel law_;
     int interval_ = 1;
     MappingScheme scheme_ = MappingScheme::trilinear;
+    bool avx512_ = false;
     std::vector<double> held_k_, held_u_; // per particle: K_a and u(x_a) of the last evaluation
 };
 

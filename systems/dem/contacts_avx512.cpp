@@ -3,7 +3,6 @@
 // expression it mirrors (particle_contacts.hpp, linear_spring_dashpot.hpp): keep them in step.
 #include "systems/dem/contacts_avx512.hpp"
 
-#include "engine/errors.hpp"
 #include "systems/dem/vec3.hpp"
 #include "systems/dem/wall_geometry.hpp"
 
@@ -12,60 +11,16 @@
 #include <immintrin.h>
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
-#include <cstdlib>
-#include <string>
 
 namespace fb::dem::simd {
 
-bool avx512_supported() noexcept {
-#if defined(__x86_64__) && defined(__GNUC__)
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
-#else
-    return false;
-#endif
-}
-
 namespace {
-constexpr const char* env_key = "FLUIDBED_CONTACT_KERNEL";
-constexpr const char* allowed = "auto, scalar, or avx512 (a CPU with AVX-512 F, VL, BW and DQ)";
-
-Kernel from_env() {
-    const char* v = std::getenv(env_key);
-    const std::string s = v ? v : "auto";
-    if (s == "auto" || s.empty())
-        return avx512_supported() ? Kernel::avx512 : Kernel::scalar;
-    if (s == "scalar")
-        return Kernel::scalar;
-    if (s == "avx512" && avx512_supported())
-        return Kernel::avx512;
-    throw ConfigError(env_key, s, allowed);
-}
-
-std::atomic<int> chosen{-1}; // -1: not chosen yet
+const fb::simd::KernelSwitch contact_switch{"FLUIDBED_CONTACT_KERNEL"};
 } // namespace
 
-Kernel contact_kernel() {
-    int k = chosen.load();
-    if (k < 0) {
-        k = static_cast<int>(from_env());
-        chosen.store(k);
-    }
-    return static_cast<Kernel>(k);
-}
-
-void set_contact_kernel(Kernel k) {
-    if (k == Kernel::avx512 && !avx512_supported())
-        throw ConfigError(env_key, "avx512", allowed);
-    chosen.store(static_cast<int>(k));
-}
-
-std::string_view kernel_name(Kernel k) noexcept {
-    return k == Kernel::avx512 ? "avx512" : "scalar";
-}
+Kernel contact_kernel() { return contact_switch.get(); }
+void set_contact_kernel(Kernel k) { contact_switch.set(k); }
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FB_AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq")))

@@ -11,28 +11,26 @@
 // roots and divisions and no fused multiply-add (-ffp-contract=off), and the sums are taken in
 // the same order: forces, torques, springs and contact statistics are bit-identical to the
 // scalar loop's (tests/dem/determinism_test.cpp checks this on a settling bed). So the choice
-// of kernel never changes a result; it is made once per process:
+// of kernel never changes a result; it is made once per process (engine/simd_kernel.hpp):
 //   FLUIDBED_CONTACT_KERNEL = auto (default: avx512 where the CPU and OS have AVX-512 F, VL, BW
 //                             and DQ) | scalar | avx512
 // The binary is built for baseline x86-64; only this file's functions use AVX-512, and only
 // after the CPU check. Scenes with more than one material take the scalar loop.
 #include "components/dem_fields.hpp"
+#include "engine/simd_kernel.hpp"
 
 #include <cstddef>
 #include <cstdint>
-#include <string_view>
 
 namespace fb::dem::simd {
 
-enum class Kernel { scalar, avx512 };
+using fb::simd::avx512_supported;
+using fb::simd::Kernel;
+using fb::simd::kernel_name;
 
-[[nodiscard]] bool avx512_supported() noexcept;
-// The kernel of this process: set_contact_kernel() if called, else FLUIDBED_CONTACT_KERNEL
-// (ConfigError naming the variable for a value other than auto, scalar, avx512, or for avx512
-// on a CPU without it).
+// The kernel of this process's contact loops (particle-particle and particle-wall).
 [[nodiscard]] Kernel contact_kernel();
 void set_contact_kernel(Kernel k); // tests and the bench; ConfigError for avx512 without it
-[[nodiscard]] std::string_view kernel_name(Kernel k) noexcept;
 
 // The law's constants, as LinearSpringDashpot holds them.
 struct LsdConstants {
