@@ -37,9 +37,11 @@
 // sums are bit-identical for any thread count.
 //
 // Where the time goes (Geldart-B packed bed, 72 000 particles, bench/README.md "Gas and
-// coupling"): the drag is ~60 ns per particle and sub-step on an idle core, scalar arithmetic
-// bound (Stencil::at's three divisions and floors, the law's divisions and square root; the
-// interpolation itself now runs on SSE2 pairs). The porosity map keeps its scratch between calls
+// coupling"): the scalar drag loop is ~38 ns per particle and sub-step on one core, arithmetic
+// bound (Stencil::at's three divisions and floors, the law's divisions and square root, the
+// interpolation on SSE2 pairs). Where the CPU has AVX-512 the default setting (trilinear,
+// interval 1) runs drag_avx512.hpp's loop instead, eight particles at a time and bit-identical:
+// ~18 ns (0.49 of the scalar loop). The porosity map keeps its scratch between calls
 // (MappingWorkspace) and gathers from particle data copied into bin order. Not done: the drag
 // could hold the stencil of each particle for the sub-cycle only if particles moved less than
 // the interpolation error allows, which is a fidelity option to measure, not a default.
