@@ -81,6 +81,16 @@ void Simulation::write_checkpoint(const std::string& path) {
     fb::write_checkpoint(path, *world_, h);
 }
 
+void Simulation::restart_from(const std::string& path) {
+    for (const auto& h : restart_hooks_)
+        if (h.before)
+            h.before(*this);
+    load_checkpoint(path);
+    for (const auto& h : restart_hooks_)
+        if (h.after)
+            h.after(*this);
+}
+
 void Simulation::load_checkpoint(const std::string& path) {
     const CheckpointHeader hdr = read_checkpoint_header(path);
     if (hdr.scenario != scenario_)
@@ -122,7 +132,7 @@ RunStatus Simulation::run(const RunOptions& opt) {
     const bool files = !opt.out_dir.empty();
     const fs::path dir = opt.out_dir;
     if (!opt.restart.empty())
-        load_checkpoint(opt.restart);
+        restart_from(opt.restart);
     else
         initialize();
     std::unique_ptr<CsvSeries> csv;

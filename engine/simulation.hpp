@@ -120,6 +120,17 @@ public:
     void write_checkpoint(const std::string& path);
     void load_checkpoint(const std::string& path);
 
+    // A restart: the restart hooks' `before` (they see the state the parameters built), then
+    // load_checkpoint, then their `after` (they see the loaded state). run() restarts this way,
+    // and so does `fluidbed bench --restart`. A scene uses the pair for state that the checkpoint
+    // holds but a restart's --set may change: it carries the new value over where that is
+    // consistent, and throws a ConfigError where it is not, before anything is written.
+    struct RestartHook {
+        std::function<void(Simulation&)> before, after;
+    };
+    void add_restart_hook(RestartHook h) { restart_hooks_.push_back(std::move(h)); }
+    void restart_from(const std::string& path);
+
     // Accumulated wall time in run()/step() and particle updates done, for throughput figures.
     [[nodiscard]] double particle_updates_done() const noexcept { return updates_done_; }
 
@@ -148,6 +159,7 @@ private:
     std::function<void(Simulation&)> initial_state_;
     std::vector<Probe> probes_;
     std::vector<std::function<void(World&, std::int64_t)>> sync_hooks_;
+    std::vector<RestartHook> restart_hooks_;
     std::vector<std::function<void(Simulation&, const std::string&)>> finish_hooks_;
     std::vector<bool> finish_on_interrupt_; // per finish hook
     std::shared_ptr<void> thread_control_;

@@ -187,6 +187,44 @@ void cache_fluidized_bed(Simulation& sim, const CaseDefaults& c, const ParamSet&
     });
 }
 
+// The nozzle schedule is in the checkpoint (the boundary state is), so a restart's --set of
+// inject.velocity or inject.duration would otherwise be written to params.toml and ignored by the
+// run. From a checkpoint at or before t0 the cases are the same up to there, so the schedule of
+// the restart's parameters replaces the checkpoint's (as a run from the cached fluidized bed
+// does); past t0 the run has already injected, so a different schedule is refused.
+void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double t0, double dt) {
+    auto built = std::make_shared<std::string>();
+    const std::string values = "inject.velocity = " + p.str("inject.velocity") +
+                               ", inject.duration = " + p.str("inject.duration");
+    sim.add_restart_hook(
+        {[built](Simulation& s) {
+             std::ostringstream os;
+             s.world().get<gas::GasBoundary>().save(os);
+             *built = os.str();
+         },
+         [built, values, t0, dt](Simulation& s) {
+             auto& bc = s.world().get<gas::GasBoundary>();
+             std::ostringstream os;
+             bc.save(os);
+             if (os.str() == *built)
+                 return;
+             if (s.time() <= t0 + 0.5 * dt) {
+                 std::istringstream is(*built);
+                 bc.load(is);
+                 spdlog::info("restart at t = {:.4f} s, not past t0 = {} s: the nozzle schedule of "
+                              "this run's parameters ({}) replaces the checkpoint's",
+                              s.time(), t0, values);
+                 return;
+             }
+             throw ConfigError("inject.velocity, inject.duration", values,
+                               "the checkpoint's values: it is at t = " + std::to_string(s.time()) +
+                                   " s, past t0 = " + std::to_string(t0) +
+                                   " s, so its nozzle schedule is kept. Another injection starts "
+                                   "from a checkpoint at or before t0, or as a new run (which "
+                                   "loads the cached fluidized bed)");
+         }});
+}
+
 std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p) {
     const Grid g = fluidized::grid_from(p);
     const int nnx = int(p.integer("nozzle.nx")), nny = int(p.integer("nozzle.ny"));
@@ -354,6 +392,7 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
                          dir, dir);
     });
     cache_fluidized_bed(*sim, c, p, t0, dt);
+    carry_nozzle_schedule_on_restart(*sim, p, t0, dt);
     return sim;
 }
 

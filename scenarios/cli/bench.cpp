@@ -60,7 +60,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     if (opt.restart.empty())
         sim->initialize(); // the scene's prepare stage (a settled bed, maybe cached): not timed
     else
-        sim->load_checkpoint(opt.restart);
+        sim->restart_from(opt.restart);
     for (std::int64_t i = 0; i < opt.warmup; ++i)
         sim->step();
     sim->schedule().reset_timings();

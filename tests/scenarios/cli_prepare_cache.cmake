@@ -1,7 +1,8 @@
 # The prepare stage's cache (prepare.cache): the first smoke run of geldart-b-bubble settles the
 # bed and writes the settled and the fluidized (t0) checkpoints; a second run loads the fluidized
 # bed and must end bit-identical to the first (the final VTK snapshots of cells and particles);
-# a third case with another injection velocity must reuse the same fluidized bed. Then a run with
+# a third case with another injection velocity must reuse the same fluidized bed; a restart may
+# change the injection only from before t0 (below). Then a run with
 # prepare.cache=none must neither read nor write the cache. A settling that ends at prepare.max_time
 # short of rest says so (the smoke bed is still falling at 0.03 s); one that reaches rest does not.
 set(dir ${CMAKE_CURRENT_BINARY_DIR}/cli_prepare_cache)
@@ -32,6 +33,33 @@ file(SHA256 ${dir}/first/vtk/cells_000002900.vtk ha)
 file(SHA256 ${dir}/third/vtk/cells_000002900.vtk hc)
 if(ha STREQUAL hc)
   message(FATAL_ERROR "inject.velocity=2 gave the same gas field as 3 m/s: the cached nozzle schedule leaked")
+endif()
+# A restart's --set inject.velocity: from a checkpoint before t0 the new schedule replaces the
+# checkpoint's, and the run ends bit-identical to the case run with that velocity from the start
+# (third); from a checkpoint past t0 it is refused with the parameter's name.
+execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_time=0.008
+                        --out ${dir}/early RESULT_VARIABLE rc ERROR_VARIABLE log)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "the run to 0.008 s failed with ${rc}:\n${log}")
+endif()
+execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/early/checkpoints/latest.ckpt
+                        --set inject.velocity=2 --set run.end_time=0 --out ${dir}/early
+                RESULT_VARIABLE rc ERROR_VARIABLE log OUTPUT_QUIET)
+if(NOT rc EQUAL 0 OR NOT log MATCHES "replaces the checkpoint's")
+  message(FATAL_ERROR "restart before t0 with inject.velocity=2 (rc ${rc}):\n${log}")
+endif()
+foreach(f cells_000002900.vtk particles_000002900.vtk)
+  file(SHA256 ${dir}/early/vtk/${f} ha)
+  file(SHA256 ${dir}/third/vtk/${f} hb)
+  if(NOT ha STREQUAL hb)
+    message(FATAL_ERROR "${f}: restarted before t0 with inject.velocity=2, the run differs from the 2 m/s case")
+  endif()
+endforeach()
+execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/third/checkpoints/latest.ckpt
+                        --set inject.velocity=3 --out ${dir}/late
+                RESULT_VARIABLE rc ERROR_VARIABLE log OUTPUT_VARIABLE log_out)
+if(rc EQUAL 0 OR NOT "${log}${log_out}" MATCHES "inject.velocity")
+  message(FATAL_ERROR "a restart past t0 with another inject.velocity was not refused (rc ${rc}):\n${log}${log_out}")
 endif()
 file(GLOB before ${dir}/cache/*)
 file(REMOVE_RECURSE ${dir}/cache)
