@@ -194,8 +194,13 @@ void cache_fluidized_bed(Simulation& sim, const CaseDefaults& c, const ParamSet&
 // does); past t0 the run has already injected, so a different schedule is refused.
 void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double t0, double dt) {
     auto built = std::make_shared<std::string>();
+    // The parameters the inlet patches are built from (besides the grid, which a checkpoint of
+    // another grid could not be loaded into).
     const std::string values = "inject.velocity = " + p.str("inject.velocity") +
-                               ", inject.duration = " + p.str("inject.duration");
+                               ", inject.duration = " + p.str("inject.duration") +
+                               ", gas.background_velocity = " + p.str("gas.background_velocity") +
+                               ", nozzle.nx = " + p.str("nozzle.nx") +
+                               ", nozzle.ny = " + p.str("nozzle.ny");
     sim.add_restart_hook(
         {[built](Simulation& s) {
              std::ostringstream os;
@@ -216,10 +221,12 @@ void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double
                               s.time(), t0, values);
                  return;
              }
-             throw ConfigError("inject.velocity, inject.duration", values,
+             throw ConfigError("inject.velocity, inject.duration, gas.background_velocity, "
+                               "nozzle.nx, nozzle.ny",
+                               values,
                                "the checkpoint's values: it is at t = " + std::to_string(s.time()) +
                                    " s, past t0 = " + std::to_string(t0) +
-                                   " s, so its nozzle schedule is kept. Another injection starts "
+                                   " s, so its inlet schedules are kept. Another injection starts "
                                    "from a checkpoint at or before t0, or as a new run (which "
                                    "loads the cached fluidized bed)");
          }});
