@@ -389,6 +389,23 @@ std::size_t copy_particle_state(World& from, World& to) {
     return copied;
 }
 
+void map_bed_and_sync_gas(World& w, coupling::MappingScheme scheme, const std::string& stage) {
+    auto x = w.particles().cspan<particle::Position>();
+    auto sf = w.span<coupling::SolidDragForce>();
+    const coupling::MappingInput in{{x.comp(0), x.comp(1), x.comp(2)},
+                                    w.particles().cspan<particle::Diameter>().comp(0),
+                                    {nullptr, nullptr, nullptr},
+                                    nullptr,
+                                    x.size(),
+                                    scheme};
+    const coupling::MappingOutput out{w.span<gas::VolumeFraction>().comp(0),
+                                      {sf.comp(0), sf.comp(1), sf.comp(2)},
+                                      w.span<coupling::SolidDragCoef>().comp(0)};
+    if (!coupling::map_particles_to_cells(w.get<Grid>(), in, out, w.get<coupling::PorosityLimits>()))
+        throw PhysicsError(0, stage, "eps_g", "the bed is over-packed (porosity clamp failed)");
+    gas::sync_gas_state(w);
+}
+
 double bed_pressure_drop(World& w) {
     const Grid& g = w.get<Grid>();
     const double H = bed_stats(w).height;
@@ -523,21 +540,7 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
         World& wd = s.world();
         prepare_bed(wd, p, c, g);
         // Gas on: porosity of the settled bed, gas at rest at the outlet pressure.
-        auto x = wd.particles().cspan<Position>();
-        auto sf = wd.span<coupling::SolidDragForce>();
-        coupling::MappingInput in{{x.comp(0), x.comp(1), x.comp(2)},
-                                  wd.particles().cspan<Diameter>().comp(0),
-                                  {nullptr, nullptr, nullptr},
-                                  nullptr,
-                                  x.size(),
-                                  scheme};
-        coupling::MappingOutput out{wd.span<gas::VolumeFraction>().comp(0),
-                                    {sf.comp(0), sf.comp(1), sf.comp(2)},
-                                    wd.span<coupling::SolidDragCoef>().comp(0)};
-        if (!coupling::map_particles_to_cells(g, in, out, wd.get<coupling::PorosityLimits>()))
-            throw PhysicsError(0, "prepare", "eps_g",
-                               "the settled bed is over-packed (porosity clamp failed)");
-        gas::sync_gas_state(wd);
+        map_bed_and_sync_gas(wd, scheme, "prepare");
         auto& budget = wd.get<GasMassBudget>();
         budget.initial = gas_mass(wd);
         budget.initialized = true;

@@ -34,6 +34,10 @@
 #include <string>
 #include <vector>
 
+namespace fb::coupling {
+enum class MappingScheme;
+}
+
 namespace fb::fluidized {
 
 // Table 3 of Tan et al. (2017), SPEC.md §3.
@@ -112,6 +116,14 @@ struct CoupledOptions {
 // size), after resizing `to`'s particle set, and the contact history when both worlds hold one.
 // Returns the number of columns copied. The neighbour list of `to` is invalidated.
 std::size_t copy_particle_state(World& from, World& to);
+
+// Gas on over a bed at rest: maps the particles' porosity onto the cells of w's Grid with
+// `scheme` and recomputes the gas density and cell mass from it (gas::sync_gas_state), so that
+// the first gas step starts consistent. Without it the first porosity map takes eps from 1 to
+// the bed's ~0.4 within one gas step, and the continuity equation expels most of the bed's gas
+// at once (tens of m/s above an A bed, past the Courant limit). Throws PhysicsError (step 0,
+// system `stage`) when the bed is over-packed beyond what the porosity clamp can spread.
+void map_bed_and_sync_gas(World& w, coupling::MappingScheme scheme, const std::string& stage);
 
 // Measures of the bed in a coupled world.
 // Pressure drop over the bed: mean P at the floor (the bottom two cell rows extrapolated) minus

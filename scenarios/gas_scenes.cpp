@@ -8,6 +8,7 @@
 // particles x N (drag_forces).
 
 #include "scenarios/gas_scenes.hpp"
+#include "scenarios/fluidized_bed.hpp"
 
 #include "components/coupling_fields.hpp"
 #include "components/gas_boundary.hpp"
@@ -86,24 +87,9 @@ std::unique_ptr<Simulation> build_packed_bed(const ParamSet& p) {
                 x(a, 2) = (k + 0.5) * d;
                 w.span<particle::Diameter>()[a] = d;
             }
-    // The bed's porosity before the first step, and the gas mass to match it: otherwise the
-    // first porosity map turns eps from 1 to ~0.48 within one gas step, and the continuity
-    // equation expels half the bed's gas in 1e-5 s (65 m/s above the A bed, past the Courant
-    // limit; in the B bed a transient that the steady Ergun check waits out).
-    {
-        auto sf = w.span<coupling::SolidDragForce>();
-        const coupling::MappingInput min{{x.comp(0), x.comp(1), x.comp(2)},
-                                         w.particles().cspan<particle::Diameter>().comp(0),
-                                         {nullptr, nullptr, nullptr},
-                                         nullptr,
-                                         x.size()};
-        const coupling::MappingOutput mout{w.span<gas::VolumeFraction>().comp(0),
-                                           {sf.comp(0), sf.comp(1), sf.comp(2)},
-                                           w.span<coupling::SolidDragCoef>().comp(0)};
-        if (!coupling::map_particles_to_cells(g, min, mout, w.get<coupling::PorosityLimits>()))
-            throw PhysicsError(0, "setup", "eps_g", "the packed bed is over-packed (porosity clamp failed)");
-        gas::sync_gas_state(w);
-    }
+    // The bed's porosity before the first step, and the gas mass to match it (see
+    // map_bed_and_sync_gas: without it the A bed's first gas step passes the Courant limit).
+    fluidized::map_bed_and_sync_gas(w, coupling::MappingScheme::trilinear, "setup");
     drag::DragModel law;
     try {
         law = drag::make_drag_model(p.text("coupling.drag"));
