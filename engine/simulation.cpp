@@ -64,7 +64,8 @@ void Simulation::step() {
         schedule_.run_step(ctx);
     ++step_;
     // Time from the step count, not by summation, so long runs do not drift.
-    time_ = static_cast<double>(step_) * dt_;
+    time_ = step0_ == 0 ? static_cast<double>(step_) * dt_
+                        : time0_ + static_cast<double>(step_ - step0_) * dt_;
     for (auto& h : sync_hooks_)
         h(*world_, step_);
     if (updates_)
@@ -100,6 +101,11 @@ void Simulation::load_checkpoint(const std::string& path) {
     initialized_ = true;
     step_ = h.step;
     time_ = h.time;
+    // Before this, a restart with a changed run.dt took t = n dt with the new dt: a bed
+    // fluidized to t = 0.1 s in 10 000 steps of 1e-5 s restarted at "t = 0.2 s" with 2e-5 s.
+    const bool same_dt = static_cast<double>(h.step) * dt_ == h.time;
+    step0_ = same_dt ? 0 : h.step;
+    time0_ = same_dt ? 0.0 : h.time;
 }
 
 void Simulation::write_outputs(const std::string& dir, bool vtk) {
@@ -156,7 +162,7 @@ RunStatus Simulation::run(const RunOptions& opt) {
         csv->row(row);
         csv->flush();
     };
-    const std::int64_t last = steps_for(end_time_, dt_);
+    const std::int64_t last = step0_ + steps_for(end_time_ - time0_, dt_);
     auto every = [&](double interval) {
         return interval > 0 ? std::max<std::int64_t>(1, steps_for(interval, dt_)) : 0;
     };
@@ -198,13 +204,13 @@ RunStatus Simulation::run(const RunOptions& opt) {
     try {
         while (step_ < last) {
             step();
-            if (out_every && step_ % out_every == 0)
+            if (out_every && (step_ - step0_) % out_every == 0)
                 sample();
-            if (files && vtk_every && step_ % vtk_every == 0)
+            if (files && vtk_every && (step_ - step0_) % vtk_every == 0)
                 write_outputs(dir.string(), true);
-            if (ckpt_every && step_ % ckpt_every == 0)
+            if (ckpt_every && (step_ - step0_) % ckpt_every == 0)
                 checkpoint();
-            if (resume_every && step_ % resume_every == 0)
+            if (resume_every && (step_ - step0_) % resume_every == 0)
                 write_resume();
             const auto now = std::chrono::steady_clock::now();
             const double since = std::chrono::duration<double>(now - last_report).count();

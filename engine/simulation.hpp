@@ -118,6 +118,10 @@ public:
     RunStatus run(const RunOptions& opt);
 
     void write_checkpoint(const std::string& path);
+    // Loads the state, the step and the time. With the checkpoint's time step the time goes on
+    // as t = n dt, the uninterrupted run's value, bit for bit. A restart with another run.dt
+    // (the checkpoint's t is not its n times the new dt) counts the time from the checkpoint
+    // instead: t = t_ckpt + (n - n_ckpt) dt, and so do the end step and the output intervals.
     void load_checkpoint(const std::string& path);
 
     // A restart: the restart hooks' `before` (they see the state the parameters built), then
@@ -151,6 +155,10 @@ private:
     double checkpoint_interval_ = 0.0;
     std::int64_t step_ = 0;
     double time_ = 0.0;
+    // Time origin: t = time0_ + (step_ - step0_) dt_. (0, 0) unless a restart changed the time
+    // step (run.dt): then the checkpoint's own step and time (see load_checkpoint).
+    std::int64_t step0_ = 0;
+    double time0_ = 0.0;
     bool prepared_ = false;
     bool initialized_ = false;
     bool stop_requested_ = false;

@@ -1,10 +1,12 @@
 // A restarted run must continue bit-identically to an uninterrupted one, and a checkpoint that is
 // truncated, corrupted, of another format version or of another scenario must be refused.
+#include "components/particle_fields.hpp"
 #include "engine/checkpoint.hpp"
 #include "scene_util.hpp"
 
 #include <doctest/doctest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -54,6 +56,58 @@ TEST_CASE("restart continues bit-identically") {
         CHECK(test::first_difference(ref->world(), second->world()) == "");
         fs::remove(path);
     }
+}
+
+// A restart may change the time step (the gas-step knob of bench/speed_error.py does). The time
+// must go on from the checkpoint's t, not from n x the new dt: before the fix a bed fluidized to
+// t = 0.1 s in 10 000 steps of 1e-5 s restarted at "t = 0.2 s" with run.dt = 2e-5. Free fall is
+// exact under velocity Verlet (constant acceleration), so at the same simulated time the
+// positions agree with the uninterrupted run to round-off whatever the step.
+TEST_CASE("a restart with another run.dt goes on from the checkpoint's time") {
+    RunOptions opt;
+    opt.quiet = true;
+    const int n = 40;
+    auto first = test::build("free-fall", "smoke");
+    first->prepare(opt);
+    const double dt = first->time_step();
+    for (int i = 0; i < n; ++i)
+        first->step();
+    const double t1 = first->time();
+    const std::string path = "test_restart_new_dt.ckpt";
+    first->write_checkpoint(path);
+
+    auto ref = test::build("free-fall", "smoke");
+    ref->prepare(opt);
+    for (int i = 0; i < 2 * n; ++i)
+        ref->step();
+
+    char half[32];
+    std::snprintf(half, sizeof half, "run.dt=%.17g", 0.5 * dt);
+    auto second = test::build("free-fall", "smoke", {half});
+    second->load_checkpoint(path);
+    second->prepare(opt);
+    CHECK(second->time() == t1);
+    second->step();
+    CHECK(second->time() == doctest::Approx(t1 + 0.5 * dt).epsilon(1e-12));
+    for (int i = 1; i < 2 * n; ++i)
+        second->step();
+    CHECK(second->time() == doctest::Approx(ref->time()).epsilon(1e-12));
+    auto xa = ref->world().particles().cspan<particle::Position>();
+    auto xb = second->world().particles().cspan<particle::Position>();
+    REQUIRE(xa.size() == xb.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < xa.size(); ++i)
+        for (int k = 0; k < 3; ++k)
+            worst = std::max(worst, std::abs(xa(i, k) - xb(i, k)));
+    CHECK(worst < 1e-12); // metres; the box is 4 cm: ~1e4 ulp of room for the rounding
+
+    // run() ends at run.end_time: (end - t1) / (dt/2) steps from the checkpoint, not more.
+    auto third = test::build("free-fall", "smoke", {half});
+    third->load_checkpoint(path);
+    third->run(opt);
+    CHECK(third->time() == doctest::Approx(third->end_time()).epsilon(1e-12));
+    CHECK(third->step_index() - n == std::llround((third->end_time() - t1) / (0.5 * dt)));
+    fs::remove(path);
 }
 
 TEST_CASE("truncated, corrupted, foreign-version and foreign-scenario checkpoints are refused") {
