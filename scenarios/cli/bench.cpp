@@ -1,5 +1,6 @@
 #include "scenarios/cli/bench.hpp"
 
+#include "components/dem_fields.hpp"
 #include "components/gas_fields.hpp"
 #include "systems/coupling/drag_avx512.hpp"
 #include "systems/dem/contacts_avx512.hpp"
@@ -66,6 +67,10 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     sim->schedule().reset_timings();
     const bool gas = sim->world().has<gas::PressureSolverStats>();
     const auto cg0 = gas ? sim->world().get<gas::PressureSolverStats>() : gas::PressureSolverStats{};
+    // Neighbour-list rebuilds over the timed steps (issue 3 asks for them beside the speed: in a
+    // bubbling bed they, not the displacement check, are most of dem_neighbor_search).
+    const bool dem = sim->world().has<dem::NeighborList>();
+    const std::int64_t rebuilds0 = dem ? sim->world().get<dem::NeighborList>().rebuilds : 0;
     const double u0 = sim->particle_updates_done();
     const std::int64_t step0 = sim->step_index();
     const double time0 = sim->time();
@@ -105,6 +110,22 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
                     ns ? double(cg.total_iterations - cg0.total_iterations) / double(ns) : 0.0,
                     static_cast<long long>(cg.max_iterations), ns ? 1e6 * gas_s / double(ns * nc) : 0.0);
     }
+    std::int64_t rebuilds = 0;
+    double entries = 0, contacts = 0, wall_contacts = 0;
+    if (dem) { // the list and contacts of the last step, per particle
+        auto& w = sim->world();
+        rebuilds = w.get<dem::NeighborList>().rebuilds - rebuilds0;
+        const double n = np ? double(np) : 1.0;
+        entries = double(w.get<dem::NeighborList>().pairs()) / n;
+        if (w.has<dem::ParticleContactStats>())
+            contacts = double(w.get<dem::ParticleContactStats>().contacts) / n;
+        if (w.has<dem::WallContactStats>())
+            wall_contacts = double(w.get<dem::WallContactStats>().contacts) / n;
+        std::printf("neighbour list: %lld rebuilds in %.0f particle steps | %.2f entries, %.2f "
+                    "particle contacts, %.3f wall contacts per particle (last step)\n",
+                    static_cast<long long>(rebuilds), np ? updates / double(np) : 0.0, entries,
+                    contacts, wall_contacts);
+    }
     const double pps = updates / wall;
     const double cps = double(nc) * double(opt.steps) / wall;
     std::printf("wall %.4f s for %lld steps | particle_steps_per_s: %.4g | cells_per_s: %.4g | "
@@ -129,6 +150,11 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["machine"] = {{"host", host()}, {"cpu", cpu_model()}};
     j["contact_kernel"] = kernel;
     j["drag_kernel"] = drag_kernel;
+    if (dem)
+        j["neighbor_list"] = {{"rebuilds", rebuilds},
+                              {"entries_per_particle", entries},
+                              {"contacts_per_particle", contacts},
+                              {"wall_contacts_per_particle", wall_contacts}};
     for (const auto& spec : p.specs())
         j["params"][spec.key] = p.str(spec.key);
     for (const auto& t : timings)
