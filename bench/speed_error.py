@@ -107,6 +107,46 @@ def window_end(run_dir, threshold):
     return ends[0] if ends else math.nan
 
 
+def window(run_dir, threshold, name="kbe.csv"):
+    """(begin, end) of the run's own K_be window at `threshold` (NaN, NaN without one)."""
+    path = os.path.join(run_dir, name)
+    rows = [r for r in read_csv(path) if abs(num(r["threshold"]) - threshold) < 1e-12] \
+        if os.path.exists(path) else []
+    return (num(rows[0]["window_begin"]), num(rows[0]["window_end"])) if rows else (math.nan, math.nan)
+
+
+def kbe_on_window(run_dir, track, threshold, t_begin, t_end):
+    """(integral, local vs bulk) K_be [1/s] of `track` over [t_begin, t_end], by the report's own
+    formulas (systems/bubbles/mass_transfer.hpp): the least-squares slope of ln(C_b D_b^exponent),
+    and the time average of -(dN/dt) / (1000 (C_b - C_e) V_g) by centred differences, weights
+    (t_{i+1} - t_{i-1}) / 2. Every run of a table is then read over the reference's window: the
+    window rule (detachment to the first of top, shrink, surface) can end a run's own window much
+    earlier over a few per cent of D_b, and the K_be of two windows then differ by the window."""
+    meta = os.path.join(run_dir, "bubble_analysis.toml")
+    exponent = 3.0 if os.path.exists(meta) and 'mode = "full-3d"' in open(meta).read() else 2.0
+    c_e = {round(num(r["time"]), 9): num(r["c_e"]) for r in
+           read_csv(os.path.join(run_dir, "bubble_steps.csv"))
+           if abs(num(r["threshold"]) - threshold) < 1e-12}
+    ts = sorted(track)
+    win = [t for t in ts if t_begin - 1e-12 <= t <= t_end + 1e-12]
+    if len(win) < 3:
+        return math.nan, math.nan
+    y = [math.log(num(track[t]["c_b"])) + exponent * math.log(num(track[t]["d_b"])) for t in win]
+    tm, ym = sum(win) / len(win), sum(y) / len(y)
+    k_int = -sum((t - tm) * (v - ym) for t, v in zip(win, y)) / sum((t - tm) ** 2 for t in win)
+    s_w = s_k = 0.0
+    for i, t in enumerate(ts):
+        if not (t_begin - 1e-12 <= t <= t_end + 1e-12) or i == 0 or i + 1 == len(ts):
+            continue
+        a, b = ts[i - 1], ts[i + 1]
+        dn = (num(track[b]["content"]) - num(track[a]["content"])) / (b - a)
+        r = track[t]
+        k = -dn / (1000.0 * (num(r["c_b"]) - c_e.get(t, math.nan)) * num(r["gas_volume"]))
+        s_w += 0.5 * (b - a)
+        s_k += 0.5 * (b - a) * k
+    return k_int, (s_k / s_w if s_w > 0 else math.nan)
+
+
 def kbe(run_dir, name="kbe.csv"):
     path = os.path.join(run_dir, name)
     return {(num(r["threshold"]), r["method"]): num(r["k_be"]) for r in read_csv(path)} if os.path.exists(path) else {}
@@ -190,23 +230,33 @@ def main():
     head = ["variant", "settings", "wall [s]", "particle-steps/s", "main void (id)",
             f"D_b(t) to {t_w:.3g} s", f"C_b(t) to {t_w:.3g} s", "D_b(t) whole track", "C_b(t) whole track"]
     head += [f"{m.replace('simulated, ', '')}: K_be [1/s] (rel. error)" for m in methods]
+    ref_win = window(ref_dir, a.threshold)
+    ref_fixed = kbe_on_window(ref_dir, ref_track, a.threshold, *ref_win)
+    head += ["own window [s]", f"integral K_be on {ref_win[0]:.3g}-{ref_win[1]:.3g} s",
+             f"local vs bulk K_be on {ref_win[0]:.3g}-{ref_win[1]:.3g} s"]
     rows = []
     for v in [f"reference:{a.reference}"] + a.variant:
         name, _, sets = v.partition(":")
         d, wall, rate = (ref_dir, ref_wall, ref_rate) if name == "reference" else run(a, name, split(sets))
         (track, own), k = main_track(d, a.threshold, like=ref_track), kbe(d)
+        kfile = "kbe.csv"
         tid = next(iter(track.values()))["id"] if track else "-"
         if track and tid != own:
             # The run's report fitted K_be on another void: report this one (fluidbed report
             # --track writes kbe-track<N>.csv beside the run's own kbe.csv).
             subprocess.run([a.fluidbed, "report", d, "--track", tid], check=True,
                            stdout=subprocess.DEVNULL)
-            k = kbe(d, f"kbe-track{tid}.csv")
+            kfile = f"kbe-track{tid}.csv"
+            k = kbe(d, kfile)
             tid += " (report: " + own + ")"
         errs = [rel_diff(track, ref_track, c, e) for e in (t_w, math.inf) for c in ("d_b", "c_b")]
         row = [name, sets or "(reference)", f"{wall:.1f}", f"{rate:.3g}", tid] + [f"{e:.3g}" for e in errs]
         for m in methods:
             kv, kr = k.get((a.threshold, m), math.nan), ref_k.get((a.threshold, m), math.nan)
+            row.append(f"{kv:.4g} ({kv / kr - 1:+.2%})" if kr == kr and kr != 0 and kv == kv else f"{kv:.4g}")
+        w_own = window(d, a.threshold, kfile)
+        row.append(f"{w_own[0]:.3g}-{w_own[1]:.3g}")
+        for kv, kr in zip(kbe_on_window(d, track, a.threshold, *ref_win), ref_fixed):
             row.append(f"{kv:.4g} ({kv / kr - 1:+.2%})" if kr == kr and kr != 0 and kv == kv else f"{kv:.4g}")
         rows.append(row)
     table = "| " + " | ".join(head) + " |\n|" + "---|" * len(head) + "\n"
