@@ -298,7 +298,9 @@ ReportResult write_report(const std::string& run_dir, int track) {
                        fmt(100 * meta.window.top_fraction) +
                        " % of the bed height, D_b falls below " +
                        fmt(100 * meta.window.fall_fraction) +
-                       " % of its maximum, it touches the bed surface, or the track ends. "
+                       " % of its maximum and stays there for " +
+                       std::to_string(meta.window.shrink_samples) +
+                       " outputs, it touches the bed surface, or the track ends. "
                        "Integral K_be: least-squares slope of ln[C_b D_b^2 / (C_b(0) D_b(0)^2)] "
                        "against t (D_b^3 in 3-D). Local K_be = -d(C_b V_b)/dt / ((C_b - C_e) V_b) "
                        "by centred differences, time-averaged over the window.",

@@ -127,6 +127,7 @@ void write_meta(const std::string& path, const AnalysisMeta& m) {
       << "interval = " << num(m.interval) << "  # [s]\n"
       << "top_fraction = " << num(m.window.top_fraction) << "\n"
       << "fall_fraction = " << num(m.window.fall_fraction) << "\n"
+      << "shrink_samples = " << m.window.shrink_samples << "\n"
       << "thresholds = " << list(m.thresholds) << "\n"
       << "cloud_fractions = " << list(m.cloud_fractions) << "\n";
 }
@@ -154,6 +155,7 @@ AnalysisMeta read_meta(const std::string& path) {
         else if (k == "interval") m.interval = d;
         else if (k == "top_fraction") m.window.top_fraction = d;
         else if (k == "fall_fraction") m.window.fall_fraction = d;
+        else if (k == "shrink_samples") m.window.shrink_samples = static_cast<int>(d);
         else if (k == "thresholds") m.thresholds = parse_list(v);
         else if (k == "cloud_fractions") m.cloud_fractions = parse_list(v);
     }

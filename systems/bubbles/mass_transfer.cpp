@@ -76,6 +76,20 @@ std::vector<double> rise_velocity(const TrackSeries& s) {
     return u;
 }
 
+namespace {
+// D_b stays below fall_fraction of its running maximum for rule.shrink_samples outputs from i
+// (or to the end of the track, if it ends sooner).
+bool shrinks_from(const TrackSeries& s, std::size_t i, double d_max, const WindowRule& rule) {
+    const std::size_t last = std::min(s.size(), i + static_cast<std::size_t>(std::max(1, rule.shrink_samples)));
+    for (std::size_t j = i; j < last; ++j) {
+        d_max = std::max(d_max, s.d_b[j]);
+        if (!(s.d_b[j] < rule.fall_fraction * d_max))
+            return false;
+    }
+    return true;
+}
+} // namespace
+
 Window fit_window(const TrackSeries& s, const WindowRule& rule) {
     Window w;
     const std::size_t n = s.size();
@@ -92,7 +106,7 @@ Window fit_window(const TrackSeries& s, const WindowRule& rule) {
             why = "surface";
         else if (std::isfinite(s.bed_height[i]) && s.z_top[i] >= rule.top_fraction * s.bed_height[i])
             why = "top";
-        else if (s.d_b[i] < rule.fall_fraction * d_max)
+        else if (s.d_b[i] < rule.fall_fraction * d_max && shrinks_from(s, i, d_max, rule))
             why = "shrink";
         if (why) {
             w.end = i;

@@ -20,7 +20,12 @@
 // touched the bottom rows (detachment; the track's start if it never did) and ends at the last
 // output before the earliest of
 //   - the bubble top z_top reaches `top_fraction` (default 0.8) of the bed height;
-//   - D_b falls below `fall_fraction` (default 0.95) of its maximum since the window start;
+//   - D_b falls below `fall_fraction` (default 0.95) of its maximum since the window start and
+//     stays below it for `shrink_samples` (default 3) consecutive outputs (the window ends before
+//     the first of them). D_b of a planar field flickers by a few per cent between outputs (a
+//     row of cells joins or leaves the void); a single-output dip ended A-class windows after
+//     5-12 samples and tripled a K_be against a run inside the chaos spread (bench/README.md,
+//     the Geldart-A knob table). shrink_samples = 1 is the rule before session 13;
 //   - the bubble touches the bed surface (eruption);
 //   - the track ends.
 #include "components/bubble_fields.hpp"
@@ -59,6 +64,7 @@ struct TrackSeries {
 struct WindowRule {
     double top_fraction = 0.8;
     double fall_fraction = 0.95;
+    int shrink_samples = 3; // consecutive outputs below fall_fraction x max that end the window
 };
 
 struct Window {

@@ -109,6 +109,42 @@ TEST_CASE("window rule: detachment to the top fraction of the bed") {
     CHECK(w.ended_by == "top");
 }
 
+TEST_CASE("window rule: a shrink ends the window only when it lasts shrink_samples outputs") {
+    // Why: D_b of a planar field flickers between outputs; a one-output dip below 95 % of the
+    // maximum must not end the window (it tripled K_be in the A knob table), a lasting one must,
+    // before its first sample.
+    auto series = [](std::vector<double> d) {
+        TrackSeries s;
+        for (std::size_t i = 0; i < d.size(); ++i) {
+            s.t.push_back(double(i) * 1e-3);
+            s.d_b.push_back(d[i]);
+            s.c_b.push_back(1.0);
+            s.z_top.push_back(0.0);
+            s.bed_height.push_back(0.1);
+            s.attached.push_back(0);
+            s.at_surface.push_back(0);
+        }
+        return s;
+    };
+    // Dips of one and two outputs (0.94 < 0.95), then a lasting shrink from i = 9.
+    const auto s = series({1.0, 1.0, 0.94, 1.0, 1.0, 0.94, 0.94, 1.0, 1.0, 0.9, 0.9, 0.9, 0.9});
+    const Window w3 = fit_window(s, WindowRule{});
+    CHECK(WindowRule{}.shrink_samples == 3);
+    CHECK(w3.end == 9);
+    CHECK(w3.ended_by == "shrink");
+    const Window w1 = fit_window(s, WindowRule{0.8, 0.95, 1}); // the rule before session 13
+    CHECK(w1.end == 2);
+    CHECK(w1.ended_by == "shrink");
+    const Window w2 = fit_window(s, WindowRule{0.8, 0.95, 2});
+    CHECK(w2.end == 5);
+    // The maximum is a running one: a new maximum during the dip's outputs clears it.
+    const auto r = series({1.0, 0.94, 0.94, 1.2, 1.2, 1.2});
+    CHECK(fit_window(r, WindowRule{}).ended_by == "track end");
+    // A shrink that reaches the end of the track in fewer outputs still ends the window.
+    const auto e = series({1.0, 1.0, 1.0, 0.9, 0.9});
+    CHECK(fit_window(e, WindowRule{}).end == 3);
+}
+
 TEST_CASE("local K_be against a cloud: the driving force is C_b - C_cloud") {
     // Why: SPEC §4 asks for K_be(t) with C_e taken as the bulk emulsion and as each cloud.
     // Hand-worked series: constant gas volume V, clouds at alpha C_b, and
