@@ -3,10 +3,12 @@
 #include "engine/parallel.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace fb::dem {
 
@@ -112,37 +114,56 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                     }
                 }
     };
+    // One visit per particle: each chunk of rows collects its rows into its own buffer (the
+    // counts go to offset), then the chunks are copied in place after the prefix sum. (It was
+    // two visits, count then fill: the candidate loop twice. In a bubbling A bed the list is
+    // rebuilt every ~70 particle steps and the visits were most of a rebuild.)
+    // Each row holds the pairs touching at the build first, then the others (each group in bin
+    // order). The contact loop branches on "touches" per entry; most contacts last many steps, so
+    // in this order its branch goes taken ... taken, not taken ... not taken along a row instead
+    // of at random, and a misprediction (which also discards the work of the following entries
+    // in flight) comes about once a row.
+    constexpr std::size_t chunk = 1024;
+    const std::size_t chunks = (n + chunk - 1) / chunk;
+    std::vector<std::vector<std::uint32_t>> rows(chunks);
     nl.offset.assign(n + 1, 0);
-    parallel_for_blocks(
-        n,
-        [&](std::size_t b, std::size_t e) {
-            for (std::size_t i = b; i < e; ++i) {
-                std::uint32_t c = 0;
-                visit(i, [&](std::uint32_t, bool) { ++c; });
-                nl.offset[i + 1] = c;
-            }
-        },
-        1024);
+    auto fill_chunk = [&](std::size_t k) {
+        std::vector<std::uint32_t>& out = rows[k];
+        std::vector<std::uint32_t> later; // this row's pairs that do not touch yet
+        out.clear();
+        for (std::size_t i = k * chunk, end = std::min(n, (k + 1) * chunk); i < end; ++i) {
+            const std::size_t first = out.size();
+            later.clear();
+            visit(i, [&](std::uint32_t j, bool touching) {
+                if (touching)
+                    out.push_back(j);
+                else
+                    later.push_back(j);
+            });
+            out.insert(out.end(), later.begin(), later.end());
+            nl.offset[i + 1] = static_cast<std::uint32_t>(out.size() - first);
+        }
+    };
+    if (chunks <= 1) {
+        for (std::size_t k = 0; k < chunks; ++k)
+            fill_chunk(k);
+    } else {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
+                          [&](const tbb::blocked_range<std::size_t>& r) {
+                              for (std::size_t k = r.begin(); k != r.end(); ++k)
+                                  fill_chunk(k);
+                          });
+    }
     for (std::size_t i = 0; i < n; ++i)
         nl.offset[i + 1] += nl.offset[i];
     nl.index.resize(nl.offset[n]);
     parallel_for_blocks(
-        n,
+        chunks,
         [&](std::size_t b, std::size_t e) {
-            // Each row holds the pairs touching at the build first, then the others (each group
-            // in bin order). The contact loop branches on "touches" per entry; most contacts
-            // last many steps, so in this order its branch goes taken ... taken, not taken ...
-            // not taken along a row instead of at random, and a misprediction (which also
-            // discards the work of the following entries in flight) comes about once a row.
-            for (std::size_t i = b; i < e; ++i) {
-                std::uint32_t* row = nl.index.data() + nl.offset[i];
-                std::uint32_t* front = row;
-                std::uint32_t* back = nl.index.data() + nl.offset[i + 1];
-                visit(i, [&](std::uint32_t j, bool touching) { *(touching ? front++ : --back) = j; });
-                std::reverse(front, nl.index.data() + nl.offset[i + 1]); // back to bin order
-            }
+            for (std::size_t k = b; k < e; ++k)
+                std::copy(rows[k].begin(), rows[k].end(), nl.index.begin() + nl.offset[k * chunk]);
         },
-        1024);
+        1);
     // Transpose of the entries that cross out of their owner's contact block: those that name
     // partner j get consecutive slots, in increasing e.
     nl.block = contact_block(n);
