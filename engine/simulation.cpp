@@ -64,8 +64,8 @@ void Simulation::step() {
         schedule_.run_step(ctx);
     ++step_;
     // Time from the step count, not by summation, so long runs do not drift.
-    time_ = step0_ == 0 ? static_cast<double>(step_) * dt_
-                        : time0_ + static_cast<double>(step_ - step0_) * dt_;
+    // With the origin at (0, 0) this is n dt to the bit (0.0 + x == x).
+    time_ = time0_ + static_cast<double>(step_ - step0_) * dt_;
     for (auto& h : sync_hooks_)
         h(*world_, step_);
     if (updates_)

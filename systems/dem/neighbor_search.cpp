@@ -3,7 +3,6 @@
 #include "engine/parallel.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -144,16 +143,13 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
             nl.offset[i + 1] = static_cast<std::uint32_t>(out.size() - first);
         }
     };
-    if (chunks <= 1) {
-        for (std::size_t k = 0; k < chunks; ++k)
-            fill_chunk(k);
-    } else {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunks, 1),
-                          [&](const tbb::blocked_range<std::size_t>& r) {
-                              for (std::size_t k = r.begin(); k != r.end(); ++k)
-                                  fill_chunk(k);
-                          });
-    }
+    parallel_for_blocks(
+        chunks,
+        [&](std::size_t b, std::size_t e) {
+            for (std::size_t k = b; k < e; ++k)
+                fill_chunk(k);
+        },
+        1);
     for (std::size_t i = 0; i < n; ++i)
         nl.offset[i + 1] += nl.offset[i];
     nl.index.resize(nl.offset[n]);
