@@ -44,7 +44,7 @@ std::array<int, 3> BinGrid::bin3(double x, double y, double z) const noexcept {
 }
 
 std::uint32_t contact_block(std::size_t n) noexcept {
-    const std::size_t b = std::max<std::size_t>(2048, (n + 31) / 32);
+    const std::size_t b = std::max<std::size_t>(2048, (n + 15) / 16);
     return static_cast<std::uint32_t>(std::min<std::size_t>(b, 0x7fffffff));
 }
 

@@ -50,8 +50,14 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
 
 // Owners per contact block (NeighborList::block) for n particles: a function of n alone, so the
 // blocks, and with them the order of every force sum, are the same for any thread count. Large
-// enough that few pairs cross a block boundary after the spatial sort (a block spans several
-// layers of bins), small enough that there are ~32 blocks to share between threads.
+// enough that few pairs cross a block boundary after the spatial sort, small enough that there
+// are 16 blocks to share between threads: max(2048, n/16). A crossing pair costs a store into its
+// slot and a second pass; the other pairs add straight into the partner. After the sort a block
+// is a run of bin layers, and a pair crosses where a layer meets the next block's, so the
+// crossing share falls as the block holds more layers. On the 72 500-particle B bed (~1 300
+// particles per layer of bins): n/32 rows per block let 23.6 % of the list entries cross,
+// n/16 11.4 %, n/8 5.3 %; n/16 instead of n/32 made the contact loop 0.86-0.91 of its time
+// (1 thread), and n/8 or n/4 gained nothing more (bench/README.md, session 14).
 [[nodiscard]] std::uint32_t contact_block(std::size_t n) noexcept;
 
 // The largest |x_i - ref_i|^2 [m^2] (a maximum: independent of the reduction order).
