@@ -87,12 +87,13 @@ struct Walls {
 //
 // The rows are cut into contact blocks of `block` consecutive owners (a function of the particle
 // count alone, so the same for any thread count): the contact loop writes the reaction of a pair
-// whose partner lies in the owner's block straight into the partner's accumulator, and only the
-// pairs that cross into a later block go through a buffer. rev_offset / rev_pos is the transpose
-// of those crossing entries: the ones whose partner is j get the slots rev_offset[j] ..
-// rev_offset[j+1] (in increasing e), rev_pos[e] is the slot of entry e (no_slot for an entry
-// inside its block), so a particle gathers the reactions of the crossing pairs from consecutive
-// slots, in a fixed order.
+// whose partner lies in the owner's block or the next one straight into the partner's
+// accumulator (even blocks first, then odd ones: particle_contacts.hpp), and only the pairs that
+// cross past the next block go through a buffer. rev_offset / rev_pos is the transpose of those
+// crossing entries: the ones whose partner is j get the slots rev_offset[j] .. rev_offset[j+1]
+// (in increasing e), rev_pos[e] is the slot of entry e (no_slot for an entry that does not
+// cross), so a particle gathers the reactions of the crossing pairs from consecutive slots, in a
+// fixed order.
 // near_wall lists (in increasing order) the particles whose centre was within r + skin of a
 // present wall at the build, or that touched a wall: only they can touch a wall before the next
 // build (each moves less than skin/2).

@@ -210,8 +210,8 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
 }
 
 // Add the chunk's results in list order, as the scalar loop does: the partner's reaction
-// directly when it is in the block, else into its crossing slot; the owner's into its row sum,
-// added to the row's accumulator when the row is done.
+// directly when it is below direct_end (this block or the next), else into its crossing slot;
+// the owner's into its row sum, added to the row's accumulator when the row is done.
 FB_AVX512_INLINE void flush_row(const BlockArrays& a, const Row& r) {
     a.f0[r.i] += r.f0;
     a.f1[r.i] += r.f1;
@@ -221,8 +221,8 @@ FB_AVX512_INLINE void flush_row(const BlockArrays& a, const Row& r) {
     a.t2[r.i] += r.c2;
 }
 
-FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t end,
-                          Row& row) {
+FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
+                                std::size_t direct_end, Row& row) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     for (int q = 0; q < n; ++q) {
         const std::uint32_t i = c.i[q], j = c.j[q];
@@ -237,7 +237,7 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in, st
         spring[0] = c.s0[q];
         spring[1] = c.s1[q];
         spring[2] = c.s2[q];
-        if (j < end) {
+        if (j < direct_end) {
             a.f0[j] -= F0;
             a.f1[j] -= F1;
             a.f2[j] -= F2;
@@ -265,7 +265,8 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in, st
 } // namespace
 
 FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstants& law, double dt,
-                                        std::size_t begin, std::size_t end, ContactStats acc) {
+                                        std::size_t begin, std::size_t end,
+                                        std::size_t direct_end, ContactStats acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     Chunk c;
     Row row;
@@ -296,7 +297,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         for (std::uint32_t e = e0; e < e1; e += lanes) {
             if (cnt > chunk_cap - lanes) {
                 evaluate(c, cnt, a, law, dt, acc);
-                accumulate(c, cnt, a, end, row);
+                accumulate(c, cnt, a, direct_end, row);
                 cnt = 0;
             }
             const std::uint32_t left = e1 - e;
@@ -370,7 +371,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     }
     if (cnt > 0) {
         evaluate(c, cnt, a, law, dt, acc);
-        accumulate(c, cnt, a, end, row);
+        accumulate(c, cnt, a, direct_end, row);
     }
     if (row.i != ~std::uint32_t{0})
         flush_row(a, row);

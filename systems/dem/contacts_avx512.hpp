@@ -49,11 +49,12 @@ struct BlockArrays {
     double *f0, *f1, *f2, *t0, *t1, *t2;
 };
 
-// Rows [begin, end): the accumulators of those rows hold zeros on entry (the caller clears them).
-// Returns acc updated with this block's contacts.
+// Rows [begin, end): a partner below direct_end takes its reaction straight into its accumulator,
+// one at or past it into its crossing slot (ParticleContacts: the caller clears the accumulators
+// and orders the blocks). Returns acc updated with this block's contacts.
 [[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a, const LsdConstants& law,
                                             double dt, std::size_t begin, std::size_t end,
-                                            ContactStats acc);
+                                            std::size_t direct_end, ContactStats acc);
 
 // The particle-wall loop of WallContacts for the same law, over near-wall particles
 // near[begin, end): the scalar loop's arithmetic and sums in its order, bit-identical.

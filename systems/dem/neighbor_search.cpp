@@ -160,11 +160,12 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                 std::copy(rows[k].begin(), rows[k].end(), nl.index.begin() + nl.offset[k * chunk]);
         },
         1);
-    // Transpose of the entries that cross out of their owner's contact block: those that name
-    // partner j get consecutive slots, in increasing e.
+    // Transpose of the entries whose partner lies past the block after their owner's (the
+    // contact loop adds the others straight into the partner): those that name partner j get
+    // consecutive slots, in increasing e.
     nl.block = contact_block(n);
     const std::uint32_t blk = nl.block;
-    auto crosses = [&](std::size_t i, std::uint32_t j) { return j / blk != i / blk; };
+    auto crosses = [&](std::size_t i, std::uint32_t j) { return j / blk > i / blk + 1; };
     nl.rev_offset.assign(n + 1, 0);
     for (std::size_t i = 0; i < n; ++i)
         for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e)

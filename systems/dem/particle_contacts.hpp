@@ -1,24 +1,29 @@
 #pragma once
 // Particle-particle contact forces and torques, for any ContactLaw, over the half Verlet list.
 //
-// Each pair is evaluated once, by its owner (the smaller index), in two passes that are both
+// Each pair is evaluated once, by its owner (the smaller index), in passes that are all
 // race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order). The
 // owners are cut into contact blocks of NeighborList::block consecutive rows (a function of the
-// particle count alone):
-//   1. over blocks (parallel), rows i of the block in order: for each list entry e = (i, j)
-//      evaluate the law, keep the spring of entry e in place (ContactHistory is aligned with the
-//      list), add the pair's force F_e and c_e = n x F_t,e to i's sums and the reactions -F_e and
-//      c_e to j's accumulators when j is in the same block (only that block's task writes them);
-//      a pair that crosses into a later block stores F_e and c_e in slot rev_pos[e] of a buffer
-//      grouped by partner instead;
+// particle count alone), and block b may write the accumulators of its own rows and of block
+// b + 1's. So the even blocks run first (in parallel: block b zeroes the accumulators of b and
+// b + 1, then works its rows), then the odd ones (they zero nothing):
+//   1. rows i of a block in order: for each list entry e = (i, j) evaluate the law, keep the
+//      spring of entry e in place (ContactHistory is aligned with the list), add the pair's
+//      force F_e and c_e = n x F_t,e to i's sums and the reactions -F_e and c_e to j's
+//      accumulators when j is in this block or the next; a pair whose partner lies further on
+//      stores F_e and c_e in slot rev_pos[e] of a buffer grouped by partner instead;
 //   2. over partners j (parallel): add the reactions of j's crossing slots (in increasing e: the
 //      transpose of the crossing entries), and scale the torque by r_j.
-// So every accumulator is summed in one fixed order: reactions from the earlier rows of its
-// block, then its own pairs, then the crossing reactions. After the spatial sort a block spans
-// several layers of bins and few pairs cross (direct reactions against a slot for every pair:
-// 0.82 of the contact time and 0.86 of the whole-process CPU time, 12 MB less, on the
-// 72 500-particle B bed, 1 thread). A slot holds zeros while its pair does not touch (zeroed at
-// each list build and when a contact ends), so pass 2 sums its slots without a test.
+// So every accumulator is summed in one fixed order: for a particle of an odd block, the
+// reactions from the even block before it, then from the earlier rows of its own block, then
+// its own pairs, then the crossing slots; for a particle of an even block, the reactions from
+// the earlier rows of its block, its own pairs, the reactions from the odd block before it,
+// then the crossing slots. After the spatial sort a block is a run of bin layers and nearly
+// every pair lies within it or the next (reactions straight into the partner, not a slot for
+// every pair: 0.82 of the contact time on the 72 500-particle B bed; the next block's pairs
+// straight in as well, instead of through slots: session 14, bench/README.md). A slot holds
+// zeros while its pair does not touch (zeroed at each list build and when a contact ends), so
+// pass 2 sums its slots without a test.
 // Newton's third law holds exactly (the reaction is the negated value). The torque on a from a
 // contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
 //   T_i = r_i sum over contacts of n x F_t                                         [N m]
@@ -104,7 +109,9 @@ public:
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
         // One contact block [begin, end): only the accumulators of its own rows are written.
-        auto owners = [&](std::size_t begin, std::size_t end, ContactStats acc) {
+        // Rows [begin, end); direct_end: the partners below it take their reactions straight in.
+        auto owners = [&](std::size_t begin, std::size_t end, std::size_t direct_end,
+                          ContactStats acc) {
             // Every pointer the loop uses is a local of this call. Captured by reference, each
             // was reloaded from memory after every store through `touching` (a uint8_t store may
             // alias anything): several dependent loads per list entry. (A/B on the 72 500-particle
@@ -126,17 +133,13 @@ public:
             std::uint8_t* const tch = touching;
             double* const buf = pf;
             const double h = dt;
-            for (int k = 0; k < 3; ++k) {
-                std::fill(fp[k] + begin, fp[k] + end, 0.0);
-                std::fill(tp[k] + begin, tp[k] + end, 0.0);
-            }
             if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
                 if (avx512_) {
                     const simd::BlockArrays a{x0, x1, x2, u0, u1, u2, w0, w1, w2, dia, im,
                                               o,  nbr, sl, spr, tch, buf, f0, f1, f2, t0, t1, t2};
                     const Law& l = laws[0];
                     return simd::lsd_block_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
-                                                  h, begin, end, acc);
+                                                  h, begin, end, direct_end, acc);
                 }
             }
             for (std::size_t i = begin; i != end; ++i) {
@@ -180,7 +183,7 @@ public:
                     s_e[2] = s.z;
                     tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
-                    if (j < end) { // the partner is in this block: its reaction goes in directly
+                    if (j < direct_end) { // the partner is in this block or the next: its reaction goes in directly
                         f0[j] -= res.force.x;
                         f1[j] -= res.force.y;
                         f2[j] -= res.force.z;
@@ -203,7 +206,8 @@ public:
                     ++acc.contacts;
                     acc.sliding += res.sliding ? 1 : 0;
                 }
-                // Row i already holds the reactions of the earlier rows of its block.
+                // Row i already holds the reactions of the earlier rows of its block (and, in an
+                // odd block, of the even block before it).
                 f0[i] += fi.x;
                 f1[i] += fi.y;
                 f2[i] += fi.z;
@@ -236,27 +240,44 @@ public:
         auto& stats = v.template get<ParticleContactStats>();
         const std::size_t block = nl.block;
         const std::size_t blocks = (n + block - 1) / block;
+        auto zero = [&](std::size_t begin, std::size_t end) {
+            for (int k = 0; k < 3; ++k) {
+                std::fill(fp[k] + begin, fp[k] + end, 0.0);
+                std::fill(tp[k] + begin, tp[k] + end, 0.0);
+            }
+        };
         auto block_range = [&](std::size_t b, ContactStats acc) {
-            return owners(b * block, std::min(n, (b + 1) * block), acc);
+            const std::size_t begin = b * block, end = std::min(n, (b + 1) * block);
+            const std::size_t next_end = std::min(n, (b + 2) * block);
+            if (b % 2 == 0)
+                zero(begin, next_end);
+            return owners(begin, end, next_end, acc);
         };
         if (blocks <= 1) { // one block: skip the task machinery (tests, tiny scenes)
             static_cast<ContactStats&>(stats) = block_range(0, ContactStats{});
             partners(0, n);
             return;
         }
-        static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
-            tbb::blocked_range<std::size_t>(0, blocks, 1), ContactStats{},
-            [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
-                for (std::size_t b = r.begin(); b != r.end(); ++b)
-                    acc = block_range(b, acc);
-                return acc;
-            },
-            [](ContactStats a, const ContactStats& b) {
-                a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
-                a.contacts += b.contacts;
-                a.sliding += b.sliding;
-                return a;
-            });
+        auto merge = [](ContactStats a, const ContactStats& b) {
+            a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
+            a.contacts += b.contacts;
+            a.sliding += b.sliding;
+            return a;
+        };
+        // Blocks 2k + parity, k in [0, in_phase): the even ones, then the odd ones.
+        auto phase = [&](std::size_t parity) {
+            const std::size_t in_phase = (blocks - parity + 1) / 2;
+            return tbb::parallel_reduce(
+                tbb::blocked_range<std::size_t>(0, in_phase, 1), ContactStats{},
+                [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+                    for (std::size_t k = r.begin(); k != r.end(); ++k)
+                        acc = block_range(2 * k + parity, acc);
+                    return acc;
+                },
+                merge);
+        };
+        const ContactStats even = phase(0);
+        static_cast<ContactStats&>(stats) = merge(even, phase(1));
         parallel_for_blocks(n, partners, 1024);
     }
 

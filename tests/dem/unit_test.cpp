@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <numeric>
 #include <random>
 #include <set>
 
@@ -30,8 +31,9 @@ struct Jitter {
     double size;      // d = d0 (1 + size u), u uniform in [-1, 1]
 };
 
+// Lattice site k gets particle order[k] (particle k without an order).
 void jittered_lattice(Rig& r, std::array<std::size_t, 3> cells, double d, double pitch,
-                      const Jitter& j) {
+                      const Jitter& j, const std::vector<std::size_t>* order = nullptr) {
     std::mt19937_64 g(j.seed);
     std::uniform_real_distribution<double> jit(-j.position, j.position),
         vel(-j.velocity, j.velocity), spin(-j.spin, j.spin);
@@ -39,7 +41,7 @@ void jittered_lattice(Rig& r, std::array<std::size_t, 3> cells, double d, double
     for (std::size_t kz = 0; kz < cells[2]; ++kz)
         for (std::size_t ky = 0; ky < cells[1]; ++ky)
             for (std::size_t kx = 0; kx < cells[0]; ++kx, ++i)
-                r.set(i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
+                r.set(order ? (*order)[i] : i, {double(kx) * pitch + jit(g), double(ky) * pitch + jit(g),
                           double(kz) * pitch + jit(g)},
                       {vel(g), vel(g), vel(g)}, d * (1 + j.size * jit(g) / j.position), 2525,
                       {spin(g), spin(g), spin(g)});
@@ -199,12 +201,14 @@ TEST_CASE("the law turns the spring into the tangent plane and keeps its length"
     }
 }
 
-// Why: the contact loop adds a pair's reaction straight into the partner when both are in one
-// contact block and through the slot buffer when the pair crosses into a later block; a reaction
-// lost or counted twice on either path breaks Newton's third law. Against a brute-force O(N^2)
-// evaluation of the same law for every touching pair, on a bed of three blocks, after one step
-// from zero springs: forces and torques per particle agree to round-off (the two sum in
-// different orders: ~10 terms of |F| each, 1e-15 relative apiece; bound 1e-12 of the largest).
+// Why: the contact loop adds a pair's reaction straight into the partner when the partner is in
+// the owner's contact block or the next one (the even blocks run before the odd ones), and
+// through the slot buffer when it lies further on; a reaction lost or counted twice on any path
+// breaks Newton's third law. The particles are shuffled over the lattice so that every path has
+// many pairs. Against a brute-force O(N^2) evaluation of the same law for every touching pair,
+// on a bed of three blocks, after one step from zero springs: forces and torques per particle
+// agree to round-off (the two sum in different orders: ~10 terms of |F| each, 1e-15 relative
+// apiece; bound 1e-12 of the largest).
 TEST_CASE("contact forces over several contact blocks equal a brute-force pair sum") {
     const std::size_t nx = 18, ny = 18, nz = 16, n = nx * ny * nz; // 5184: blocks of 2048
     const double d = 5e-4, pitch = 0.9985 * d, dt = 1e-6;
@@ -213,7 +217,10 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     dom.hi = {0.05, 0.05, 0.05};
     Rig r(geldart_b_material(), n, dt, {false, false, false, false, false, false}, {0, 0, 0}, dom,
           1e-4);
-    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02});
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
+    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
     r.build();
     // The state the contact loop sees: the half kick is zero (no force yet, no gravity), so the
     // velocities are these and the positions move by v dt.
@@ -225,7 +232,16 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     r.step();
     const auto& nl = r.w.get<dem::NeighborList>();
     REQUIRE(nl.block == 2048);
-    REQUIRE(nl.rev_offset.back() > 100); // pairs that cross a block boundary
+    std::size_t own = 0, next = 0; // pairs within a block, and into the next one
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::uint32_t e = nl.offset[a]; e != nl.offset[a + 1]; ++e) {
+            const std::size_t bj = nl.index[e] / nl.block, ba = a / nl.block;
+            own += bj == ba ? 1 : 0;
+            next += bj == ba + 1 ? 1 : 0;
+        }
+    REQUIRE(own > 1000);
+    REQUIRE(next > 1000);
+    REQUIRE(nl.rev_offset.back() > 1000); // pairs past the next block: through the slots
     const contact::LinearSpringDashpot law(geldart_b_material());
     auto dia = r.w.span<particle::Diameter>();
     auto mass = r.w.span<particle::Mass>();
@@ -268,7 +284,8 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     }
     MESSAGE("largest difference: force " << df / f_max << ", torque " << dtq / t_max
                                          << " of the largest; " << touching << " contacts, "
-                                         << nl.rev_offset.back() << " list entries cross a block");
+                                         << own << " pairs within a block, " << next << " into the next, "
+                                         << nl.rev_offset.back() << " through the slots");
     CHECK(t_max > 0);
     CHECK(df <= 1e-12 * f_max);
     CHECK(dtq <= 1e-12 * t_max);
