@@ -14,12 +14,13 @@
 using namespace fb;
 
 namespace {
-// Enough particles that every parallel loop splits into several blocks; sorting and rebuilds
-// happen inside the run.
+// Enough particles that every parallel loop splits into several blocks (the contact loop into
+// three contact blocks of 2048 rows, so that its two even blocks run side by side on 2 threads);
+// sorting and rebuilds happen inside the run.
 std::unique_ptr<Simulation> small_bed(std::vector<std::string> extra = {}) {
     const Scenario& s = find_scenario("settle-bed");
     ParamSources src;
-    src.sets = {"particles.count=3000", "box.width=0.02",    "box.depth=0.005",
+    src.sets = {"particles.count=5000", "box.width=0.033",   "box.depth=0.005",
                 "box.height=0.02",      "dem.sort_interval=300", "bed.speed=0.05",
                 "bed.gap=0.001", "geldart_b.d_sigma=0"}; // touching layers: contacts at once
     src.sets.insert(src.sets.end(), extra.begin(), extra.end());
@@ -116,7 +117,7 @@ TEST_CASE("N + N steps with a restart in between equal 2N steps bit for bit") {
     CHECK(second->step_index() == n);
     run(*second, 2, n);
     std::filesystem::remove(path);
-    CHECK(second->world().get<dem::ContactHistory>().size() == 3000);
+    CHECK(second->world().get<dem::ContactHistory>().size() == 5000);
     check_same(state(*whole), state(*second));
 }
 
