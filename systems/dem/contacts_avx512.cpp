@@ -40,7 +40,7 @@ namespace {
 // full-width store of a compressed vector never runs past the end.
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
-constexpr std::size_t ahead_rows = 16; // prefetch distance: ~80 list entries, ~2 KB of springs (40: the same)
+constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~2 KB of springs
 
 struct Chunk {
     alignas(64) std::uint32_t e[chunk_cap + lanes];
@@ -264,6 +264,27 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
 
 } // namespace
 
+namespace {
+
+// The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
+// consecutive, so when span < 8 one load of span + 1 values and a permute give all eight (the
+// common case: a row has ~5 entries); a group that spans more rows (empty rows between) gathers.
+struct Owners {
+    std::size_t i0 = 0;
+    __mmask8 rows = 0;  // the rows i0 .. i0 + span (span < 8)
+    bool wide = false;  // span >= 8: gather by index instead
+    __m512i r;          // r_k, 64-bit
+    __m256i index;      // i0 + r_k, 32-bit
+};
+
+FB_AVX512_INLINE __m512d owner_values(const Owners& o, __mmask8 m, const double* base) {
+    if (o.wide)
+        return gather(m, o.index, base);
+    return _mm512_permutexvar_pd(o.r, _mm512_maskz_loadu_pd(o.rows, base + o.i0));
+}
+
+} // namespace
+
 FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstants& law, double dt,
                                         std::size_t begin, std::size_t end,
                                         std::size_t direct_end, ContactStats acc) {
@@ -272,102 +293,116 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     Row row;
     int cnt = 0;
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    const __m512i one = _mm512_set1_epi64(1);
     const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
-    for (std::size_t i = begin; i != end; ++i) {
-        const std::uint32_t e0 = a.offset[i], e1 = a.offset[i + 1];
-        if (e0 == e1)
-            continue;
-        const __m512d xi0 = _mm512_set1_pd(a.x0[i]), xi1 = _mm512_set1_pd(a.x1[i]),
-                      xi2 = _mm512_set1_pd(a.x2[i]);
+    // The block's list entries eight at a time, across row boundaries (rows average ~5 entries:
+    // one group per row left ~40 % of the lanes idle in the gathers below).
+    const std::uint32_t e_first = a.offset[begin], e_last = a.offset[end];
+    std::size_t i0 = begin;
+    for (std::uint32_t e = e_first; e < e_last; e += lanes) {
+        if (cnt > chunk_cap - lanes) {
+            evaluate(c, cnt, a, law, dt, acc);
+            accumulate(c, cnt, a, direct_end, row);
+            cnt = 0;
+        }
         // The springs are the largest stream of the loop (24 B per list entry, read and written
-        // each step): ask for those of a row ahead_rows rows on while this one is worked on.
-        if (i + ahead_rows < end) {
-            const char* sp = reinterpret_cast<const char*>(a.spring);
-            const std::size_t lo = 3 * std::size_t{a.offset[i + ahead_rows]} * sizeof(double);
-            const std::size_t hi = 3 * std::size_t{a.offset[i + ahead_rows + 1]} * sizeof(double);
-            for (std::size_t b = lo & ~std::size_t{63}; b < hi; b += 64)
-                _mm_prefetch(sp + b, _MM_HINT_T0);
+        // each step): ask for those ahead_entries on while this group is worked on.
+        if (e + ahead_entries + lanes <= e_last) {
+            const char* sp =
+                reinterpret_cast<const char*>(a.spring + 3 * std::size_t{e + ahead_entries});
+            _mm_prefetch(sp, _MM_HINT_T0);
+            _mm_prefetch(sp + 64, _MM_HINT_T0);
+            _mm_prefetch(sp + 128, _MM_HINT_T0);
+            _mm_prefetch(sp + 191, _MM_HINT_T0);
         }
-        const __m512d ri = _mm512_set1_pd(0.5 * a.dia[i]);
-        const __m512d vi0 = _mm512_set1_pd(a.u0[i]), vi1 = _mm512_set1_pd(a.u1[i]),
-                      vi2 = _mm512_set1_pd(a.u2[i]);
-        const __m512d wi0 = _mm512_set1_pd(a.w0[i]), wi1 = _mm512_set1_pd(a.w1[i]),
-                      wi2 = _mm512_set1_pd(a.w2[i]);
-        const __m512d imi = _mm512_set1_pd(a.inv_mass[i]);
-        for (std::uint32_t e = e0; e < e1; e += lanes) {
-            if (cnt > chunk_cap - lanes) {
-                evaluate(c, cnt, a, law, dt, acc);
-                accumulate(c, cnt, a, direct_end, row);
-                cnt = 0;
-            }
-            const std::uint32_t left = e1 - e;
-            const __mmask8 m = left >= lanes ? __mmask8(0xff) : __mmask8((1u << left) - 1);
-            const __m256i jv = _mm256_maskz_loadu_epi32(m, a.neighbor + e);
-            const __m512d dx0 = _mm512_sub_pd(gather(m, jv, a.x0), xi0); // x_j - x_i
-            const __m512d dx1 = _mm512_sub_pd(gather(m, jv, a.x1), xi1);
-            const __m512d dx2 = _mm512_sub_pd(gather(m, jv, a.x2), xi2);
-            const __m512d rj = _mm512_mul_pd(half, gather(m, jv, a.dia));
-            const __m512d rsum = _mm512_add_pd(ri, rj);
-            const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
-            // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
-            const __mmask8 touch =
-                _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ) &
-                _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
-            const __m128i was = _mm_maskz_loadu_epi8(m, a.touching + e);
-            unsigned ended =
-                unsigned(_mm_test_epi8_mask(was, was)) & unsigned(m) & ~unsigned(touch);
-            while (ended) { // the contact ended: its spring resets (rare)
-                const std::uint32_t q = e + std::uint32_t(std::countr_zero(ended));
-                ended &= ended - 1;
-                a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
-                    a.spring[3 * std::size_t{q} + 2] = 0.0;
-                if (a.slot[q] != NeighborList::no_slot)
-                    std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
-                              a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
-            }
-            _mm_mask_storeu_epi8(a.touching + e, m, _mm_maskz_set1_epi8(touch, 1));
-            if (!touch)
-                continue;
-            const __m256i ev = _mm256_add_epi32(_mm256_set1_epi32(int(e)), iota);
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.e + cnt),
-                                _mm256_maskz_compress_epi32(touch, ev));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.j + cnt),
-                                _mm256_maskz_compress_epi32(touch, jv));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.i + cnt),
-                                _mm256_set1_epi32(int(i)));
-            _mm512_storeu_pd(c.dx0 + cnt, _mm512_maskz_compress_pd(touch, dx0));
-            _mm512_storeu_pd(c.dx1 + cnt, _mm512_maskz_compress_pd(touch, dx1));
-            _mm512_storeu_pd(c.dx2 + cnt, _mm512_maskz_compress_pd(touch, dx2));
-            _mm512_storeu_pd(c.ri + cnt, ri);
-            _mm512_storeu_pd(c.rj + cnt, _mm512_maskz_compress_pd(touch, rj));
-            _mm512_storeu_pd(c.vi0 + cnt, vi0);
-            _mm512_storeu_pd(c.vi1 + cnt, vi1);
-            _mm512_storeu_pd(c.vi2 + cnt, vi2);
-            _mm512_storeu_pd(c.wi0 + cnt, wi0);
-            _mm512_storeu_pd(c.wi1 + cnt, wi1);
-            _mm512_storeu_pd(c.wi2 + cnt, wi2);
-            _mm512_storeu_pd(c.imi + cnt, imi);
-            // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
-            // a deinterleave instead of three gathers.
-            const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
-            const double* sp = a.spring + 3 * std::size_t{e};
-            const __m512d l0 = _mm512_maskz_loadu_pd(__mmask8(m24), sp);
-            const __m512d l1 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 8), sp + 8);
-            const __m512d l2 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 16), sp + 16);
-            const __m512d sx = _mm512_permutex2var_pd(
-                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), l1),
-                _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), l2);
-            const __m512d sy = _mm512_permutex2var_pd(
-                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), l1),
-                _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14), l2);
-            const __m512d sz = _mm512_permutex2var_pd(
-                _mm512_permutex2var_pd(l0, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), l1),
-                _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15), l2);
-            _mm512_storeu_pd(c.s0 + cnt, _mm512_maskz_compress_pd(touch, sx));
-            _mm512_storeu_pd(c.s1 + cnt, _mm512_maskz_compress_pd(touch, sy));
-            _mm512_storeu_pd(c.s2 + cnt, _mm512_maskz_compress_pd(touch, sz));
-            cnt += std::popcount(static_cast<unsigned>(touch));
+        while (a.offset[i0 + 1] <= e) // the row of entry e (past empty rows)
+            ++i0;
+        const std::uint32_t left = e_last - e;
+        const __mmask8 m = left >= lanes ? __mmask8(0xff) : __mmask8((1u << left) - 1);
+        // Lane k's row: i0 plus the row ends at or before entry e + k.
+        Owners own;
+        own.i0 = i0;
+        own.r = _mm512_setzero_si512();
+        const std::uint32_t stop = std::min<std::uint32_t>(e + lanes, e_last);
+        std::size_t i = i0;
+        while (a.offset[i + 1] < stop) {
+            const unsigned k = a.offset[i + 1] - e;
+            own.r = _mm512_mask_add_epi64(own.r, __mmask8(0xffu << k), own.r, one);
+            ++i;
         }
+        const std::size_t span = i - i0;
+        const std::size_t i_last = i; // the row of the group's last entry: the next group's start
+        own.wide = span >= lanes;
+        own.rows = own.wide ? __mmask8(0) : __mmask8((2u << span) - 1);
+        own.index = _mm512_cvtepi64_epi32(_mm512_add_epi64(_mm512_set1_epi64(std::int64_t(i0)), own.r));
+        const __m512d xi0 = owner_values(own, m, a.x0), xi1 = owner_values(own, m, a.x1),
+                      xi2 = owner_values(own, m, a.x2);
+        const __m512d ri = _mm512_mul_pd(half, owner_values(own, m, a.dia));
+        const __m256i jv = _mm256_maskz_loadu_epi32(m, a.neighbor + e);
+        const __m512d dx0 = _mm512_sub_pd(gather(m, jv, a.x0), xi0); // x_j - x_i
+        const __m512d dx1 = _mm512_sub_pd(gather(m, jv, a.x1), xi1);
+        const __m512d dx2 = _mm512_sub_pd(gather(m, jv, a.x2), xi2);
+        const __m512d rj = _mm512_mul_pd(half, gather(m, jv, a.dia));
+        const __m512d rsum = _mm512_add_pd(ri, rj);
+        const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
+        // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
+        const __mmask8 touch =
+            _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ) &
+            _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
+        const __m128i was = _mm_maskz_loadu_epi8(m, a.touching + e);
+        unsigned ended = unsigned(_mm_test_epi8_mask(was, was)) & unsigned(m) & ~unsigned(touch);
+        while (ended) { // the contact ended: its spring resets (rare)
+            const std::uint32_t q = e + std::uint32_t(std::countr_zero(ended));
+            ended &= ended - 1;
+            a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
+                a.spring[3 * std::size_t{q} + 2] = 0.0;
+            if (a.slot[q] != NeighborList::no_slot)
+                std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
+                          a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
+        }
+        _mm_mask_storeu_epi8(a.touching + e, m, _mm_maskz_set1_epi8(touch, 1));
+        i0 = i_last;
+        if (!touch)
+            continue;
+        const __m256i ev = _mm256_add_epi32(_mm256_set1_epi32(int(e)), iota);
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.e + cnt),
+                            _mm256_maskz_compress_epi32(touch, ev));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.j + cnt),
+                            _mm256_maskz_compress_epi32(touch, jv));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.i + cnt),
+                            _mm256_maskz_compress_epi32(touch, own.index));
+        _mm512_storeu_pd(c.dx0 + cnt, _mm512_maskz_compress_pd(touch, dx0));
+        _mm512_storeu_pd(c.dx1 + cnt, _mm512_maskz_compress_pd(touch, dx1));
+        _mm512_storeu_pd(c.dx2 + cnt, _mm512_maskz_compress_pd(touch, dx2));
+        _mm512_storeu_pd(c.ri + cnt, _mm512_maskz_compress_pd(touch, ri));
+        _mm512_storeu_pd(c.rj + cnt, _mm512_maskz_compress_pd(touch, rj));
+        _mm512_storeu_pd(c.vi0 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u0)));
+        _mm512_storeu_pd(c.vi1 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u1)));
+        _mm512_storeu_pd(c.vi2 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u2)));
+        _mm512_storeu_pd(c.wi0 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w0)));
+        _mm512_storeu_pd(c.wi1 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w1)));
+        _mm512_storeu_pd(c.wi2 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w2)));
+        _mm512_storeu_pd(c.imi + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.inv_mass)));
+        // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
+        // a deinterleave instead of three gathers.
+        const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
+        const double* sp = a.spring + 3 * std::size_t{e};
+        const __m512d l0 = _mm512_maskz_loadu_pd(__mmask8(m24), sp);
+        const __m512d l1 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 8), sp + 8);
+        const __m512d l2 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 16), sp + 16);
+        const __m512d sx = _mm512_permutex2var_pd(
+            _mm512_permutex2var_pd(l0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), l1),
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), l2);
+        const __m512d sy = _mm512_permutex2var_pd(
+            _mm512_permutex2var_pd(l0, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), l1),
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14), l2);
+        const __m512d sz = _mm512_permutex2var_pd(
+            _mm512_permutex2var_pd(l0, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), l1),
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15), l2);
+        _mm512_storeu_pd(c.s0 + cnt, _mm512_maskz_compress_pd(touch, sx));
+        _mm512_storeu_pd(c.s1 + cnt, _mm512_maskz_compress_pd(touch, sy));
+        _mm512_storeu_pd(c.s2 + cnt, _mm512_maskz_compress_pd(touch, sz));
+        cnt += std::popcount(static_cast<unsigned>(touch));
     }
     if (cnt > 0) {
         evaluate(c, cnt, a, law, dt, acc);
