@@ -262,10 +262,6 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
     }
 }
 
-} // namespace
-
-namespace {
-
 // The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
 // consecutive, so when span < 8 one load of span + 1 values and a permute give all eight (the
 // common case: a row has ~5 entries); a group that spans more rows (empty rows between) gathers.
