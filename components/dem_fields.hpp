@@ -11,6 +11,7 @@
 // continues every contact with its accumulated tangential displacement.
 #include "components/field.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -308,6 +309,15 @@ struct ContactStats {
     std::int64_t contacts = 0;     // contacts (overlap > 0) this step, each pair once
     std::int64_t sliding = 0;      // of which sliding
 };
+
+// Two blocks' statistics together: a maximum and integer counts, so the reduction order cannot
+// change the result.
+[[nodiscard]] inline ContactStats merge(ContactStats a, const ContactStats& b) noexcept {
+    a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
+    a.contacts += b.contacts;
+    a.sliding += b.sliding;
+    return a;
+}
 
 struct ParticleContactStats : ContactStats {
     static constexpr std::string_view name = "dem_particle_contact_stats";

@@ -108,8 +108,8 @@ public:
 
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
-        // One contact block [begin, end): only the accumulators of its own rows are written.
-        // Rows [begin, end); direct_end: the partners below it take their reactions straight in.
+        // One contact block, rows [begin, end): the partners below direct_end (this block and the
+        // next) take their reactions straight into their accumulators, the others into slots.
         auto owners = [&](std::size_t begin, std::size_t end, std::size_t direct_end,
                           ContactStats acc) {
             // Every pointer the loop uses is a local of this call. Captured by reference, each
@@ -183,7 +183,7 @@ public:
                     s_e[2] = s.z;
                     tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
-                    if (j < direct_end) { // the partner is in this block or the next: its reaction goes in directly
+                    if (j < direct_end) { // partner in this block or the next: straight in
                         f0[j] -= res.force.x;
                         f1[j] -= res.force.y;
                         f2[j] -= res.force.z;
@@ -258,12 +258,6 @@ public:
             partners(0, n);
             return;
         }
-        auto merge = [](ContactStats a, const ContactStats& b) {
-            a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
-            a.contacts += b.contacts;
-            a.sliding += b.sliding;
-            return a;
-        };
         // Blocks 2k + parity, k in [0, in_phase): the even ones, then the odd ones.
         auto phase = [&](std::size_t parity) {
             const std::size_t in_phase = (blocks - parity + 1) / 2;
@@ -274,7 +268,7 @@ public:
                         acc = block_range(2 * k + parity, acc);
                     return acc;
                 },
-                merge);
+                [](ContactStats lhs, const ContactStats& rhs) { return merge(lhs, rhs); });
         };
         const ContactStats even = phase(0);
         static_cast<ContactStats&>(stats) = merge(even, phase(1));

@@ -164,12 +164,7 @@ public:
         }
         static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
             tbb::blocked_range<std::size_t>(0, n_near, grain), ContactStats{}, body,
-            [](ContactStats a, const ContactStats& b) {
-                a.max_overlap_ratio = std::max(a.max_overlap_ratio, b.max_overlap_ratio);
-                a.contacts += b.contacts;
-                a.sliding += b.sliding;
-                return a;
-            });
+            [](ContactStats a, const ContactStats& b) { return merge(a, b); });
     }
 
 private:
