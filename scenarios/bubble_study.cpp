@@ -19,7 +19,7 @@
 //
 // Operator splitting, per gas step: porosity_map -> gas_step -> species_transport ->
 // mixture_properties -> gas_to_cells -> particles x N (verlet_kick_drift -> dem_neighbor_search
-// -> {dem_particle_contacts | dem_wall_contacts | drag_forces} -> verlet_kick -> dem_overlap_guard
+// -> {dem_contacts | drag_forces} -> verlet_kick -> dem_overlap_guard
 // -> particle_guard) -> bubble_analysis; sync: spatial sort, gas mass budget, stage log, stop.
 #include "scenarios/bubble_study.hpp"
 
@@ -447,8 +447,8 @@ std::map<std::string, std::vector<std::string>> a_presets() {
 
 const char* const case_splitting =
     "porosity_map -> gas_step -> species_transport -> mixture_properties -> gas_to_cells -> "
-    "particles x N (verlet_kick_drift -> dem_neighbor_search -> {dem_particle_contacts | "
-    "dem_wall_contacts | drag_forces} -> verlet_kick -> dem_overlap_guard -> particle_guard) -> "
+    "particles x N (verlet_kick_drift -> dem_neighbor_search -> {dem_contacts | "
+    "drag_forces} -> verlet_kick -> dem_overlap_guard -> particle_guard) -> "
     "bubble_analysis; sync: sort, gas mass budget, stages";
 
 } // namespace

@@ -16,8 +16,8 @@
 //
 // Operator splitting, per gas step (dt_gas = run.dt):
 //   porosity_map -> gas_step -> [species_transport -> mixture_properties] -> gas_to_cells
-//   -> particles x N (verlet_kick_drift -> dem_neighbor_search -> {dem_particle_contacts |
-//      dem_wall_contacts | drag_forces} -> verlet_kick -> dem_overlap_guard -> particle_guard)
+//   -> particles x N (verlet_kick_drift -> dem_neighbor_search -> {dem_contacts |
+//      drag_forces} -> verlet_kick -> dem_overlap_guard -> particle_guard)
 //   -> [bubble_analysis]
 // with the particle step dt_gas / N (coupling.substeps); between gas steps (sync point) the
 // spatial sort every dem.sort_interval gas steps and the gas mass budget.

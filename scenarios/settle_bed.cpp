@@ -12,7 +12,7 @@
 // (checkpoints/latest.ckpt) and reports the packed bed height and porosity (log and bed.txt).
 //
 // Operator splitting, per particle step:
-//   verlet_kick_drift -> dem_neighbor_search -> {dem_particle_contacts | dem_wall_contacts}
+//   verlet_kick_drift -> dem_neighbor_search -> dem_contacts
 //   -> verlet_kick -> dem_overlap_guard -> particle_guard
 // and between steps (sync point) every dem.sort_interval steps the spatial sort.
 #include "scenarios/settle_bed.hpp"
@@ -418,7 +418,7 @@ Scenario settle_bed_scenario() {
     return Scenario{
         "settle-bed",
         "soft-sphere bed poured layer by layer settles to rest (DEM only): packed height, porosity",
-        "verlet_kick_drift -> dem_neighbor_search -> {dem_particle_contacts | dem_wall_contacts} "
+        "verlet_kick_drift -> dem_neighbor_search -> dem_contacts "
         "-> verlet_kick -> dem_overlap_guard -> particle_guard; sync: spatial sort every "
         "dem.sort_interval steps, rest check every settle.check_interval",
         settle_bed_params,

@@ -18,8 +18,8 @@
 // (see `fluidbed show umf`).
 //
 // Operator splitting, per gas step: porosity_map -> gas_step -> gas_to_cells -> particles x N
-// (verlet_kick_drift -> dem_neighbor_search -> {dem_particle_contacts | dem_wall_contacts |
-// drag_forces} -> verlet_kick -> dem_overlap_guard -> particle_guard); sync: spatial sort, gas
+// (verlet_kick_drift -> dem_neighbor_search -> {dem_contacts | drag_forces}
+// -> verlet_kick -> dem_overlap_guard -> particle_guard); sync: spatial sort, gas
 // mass budget, pressure-drop sampling every umf.sample_every gas steps.
 #include "scenarios/umf.hpp"
 
@@ -294,7 +294,7 @@ Scenario umf_scenario() {
         "minimum fluidization velocity by the pressure-drop method: dp over a settled bed vs "
         "superficial velocity stepped up and down",
         "porosity_map -> gas_step -> gas_to_cells -> particles x N (verlet_kick_drift -> "
-        "dem_neighbor_search -> {dem_particle_contacts | dem_wall_contacts | drag_forces} -> "
+        "dem_neighbor_search -> {dem_contacts | drag_forces} -> "
         "verlet_kick -> dem_overlap_guard -> particle_guard); sync: sort, gas mass budget, dp "
         "sampling",
         umf_params,

@@ -41,6 +41,7 @@ namespace {
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
 constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~2 KB of springs
+constexpr std::size_t wall_ahead = 16;       // the wall loop's, in near-wall particles
 
 struct Chunk {
     alignas(64) std::uint32_t e[chunk_cap + lanes];
@@ -493,6 +494,18 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
             evaluate_walls(c, cnt, law, dt, acc);
             accumulate_walls(c, cnt, a);
             cnt = 0;
+        }
+        // The springs and masses are read by this loop alone, so they come from memory: fetch
+        // those of the walls a particle ahead touches now (most contacts last many steps).
+        if (q + wall_ahead < end) {
+            const std::size_t ia = near[q + wall_ahead];
+            for (unsigned bits_a = a.mask[ia]; bits_a != 0; bits_a &= bits_a - 1) {
+                const int w = std::countr_zero(bits_a);
+                _mm_prefetch(reinterpret_cast<const char*>(a.spring[3 * w] + ia), _MM_HINT_T0);
+                _mm_prefetch(reinterpret_cast<const char*>(a.spring[3 * w + 1] + ia), _MM_HINT_T0);
+                _mm_prefetch(reinterpret_cast<const char*>(a.spring[3 * w + 2] + ia), _MM_HINT_T0);
+            }
+            _mm_prefetch(reinterpret_cast<const char*>(a.mass + ia), _MM_HINT_T0);
         }
         const std::size_t i = near[q];
         const double ri = 0.5 * a.dia[i];

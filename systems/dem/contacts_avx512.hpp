@@ -1,7 +1,7 @@
 #pragma once
 // The particle-particle loop of ParticleContacts for the linear spring-dashpot law, eight
 // contacts at a time with AVX-512, for one contact block (and the particle-wall loop of
-// WallContacts the same way, below). Why: the scalar loop waits on one
+// WallLoop the same way, below). Why: the scalar loop waits on one
 // contact's chain of roots and divisions (normal -> spring projection -> Coulomb -> force) and
 // on a mispredicted "touching?" branch for every other list entry; here the touching entries of
 // a chunk of rows are first compacted (no branch), then evaluated in 8-wide vectors, then their
@@ -56,7 +56,7 @@ struct BlockArrays {
                                             double dt, std::size_t begin, std::size_t end,
                                             std::size_t direct_end, ContactStats acc);
 
-// The particle-wall loop of WallContacts for the same law, over near-wall particles
+// The particle-wall loop of WallLoop (wall_contacts.hpp) for the same law, over near-wall particles
 // near[begin, end): the scalar loop's arithmetic and sums in its order, bit-identical.
 struct WallArrays {
     const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;

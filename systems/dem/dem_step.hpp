@@ -1,7 +1,7 @@
 #pragma once
 // The DEM part of one particle step, registered in its order (velocity Verlet, STYLE.md §9):
-//   half kick + drift (VerletKickDrift) -> neighbour search -> particle contacts -> wall contacts
-//   -> [more force systems] -> half kick (VerletKick) -> overlap guard.
+//   half kick + drift (VerletKickDrift) -> neighbour search -> contacts (particle pairs and
+//   walls, block by block) -> [more force systems] -> half kick (VerletKick) -> overlap guard.
 // F and T are the ForceSum / TorqueSum the kicks integrate; `more` adds the force systems a scene
 // has beyond contacts (drag and pressure force in the coupled beds), between the contacts and
 // the closing kick, so that the kick sees every force of the step. Every DEM scene and test rig
@@ -25,7 +25,6 @@ void add_dem_step(Schedule& sch, const MaterialTable& mt, MoreForces&& more = {}
     sch.add<VerletKickDrift<F, T>>();
     sch.add<NeighborSearch>();
     sch.add<ParticleContacts<Law>>(mt);
-    sch.add<WallContacts<Law>>(mt);
     more(sch);
     sch.add<VerletKick<F, T>>();
     sch.add<OverlapGuard>();

@@ -1,5 +1,9 @@
 #pragma once
-// Particle-particle contact forces and torques, for any ContactLaw, over the half Verlet list.
+// Contact forces and torques, for any ContactLaw: the particle pairs over the half Verlet list,
+// and the box walls (WallLoop, wall_contacts.hpp) of each contact block right after its pairs, in
+// the same task: the wall loop finds the block's positions and velocities in cache, and the wall
+// contacts are no node of their own sharing the two threads with this one (on the 72 500-particle
+// B bed the whole step is 1.11x faster so on 2 threads, 1.03x on 1; session 15, bench/README.md).
 //
 // Each pair is evaluated once, by its owner (the smaller index), in passes that are all
 // race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order). The
@@ -39,6 +43,7 @@
 #include "systems/dem/contact_law.hpp"
 #include "systems/dem/contacts_avx512.hpp"
 #include "systems/dem/linear_spring_dashpot.hpp"
+#include "systems/dem/wall_contacts.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -53,13 +58,15 @@ namespace fb::dem {
 template <contact::ContactLaw Law>
 class ParticleContacts {
 public:
-    static constexpr std::string_view name = "dem_particle_contacts";
+    static constexpr std::string_view name = "dem_contacts";
     using reads = Reads<particle::Position, particle::Velocity, particle::AngularVelocity,
-                        particle::Diameter, particle::InvMass, particle::Material, NeighborList>;
-    using writes = Writes<ContactHistory, ParticleContactStats>;
+                        particle::Diameter, particle::InvMass, particle::Mass, particle::Material,
+                        Domain, Walls, NeighborList>;
+    using writes = Writes<ContactHistory, ParticleContactStats, WallSpring, WallContactMask,
+                          WallContactStats, particle::WallForce, particle::WallTorque>;
     using overwrites = Overwrites<particle::ContactForce, particle::ContactTorque>;
 
-    explicit ParticleContacts(const MaterialTable& t) : count_(t.count) {
+    explicit ParticleContacts(const MaterialTable& t) : count_(t.count), walls_(t) {
         for (const auto& m : t.pair)
             laws_.emplace_back(m);
         // The vector loop exists for this law with one material (contacts_avx512.hpp); it gives
@@ -236,8 +243,18 @@ public:
                 tp[2][j] = rj * cj.z;
             }
         };
+        // The wall contacts of a block's near-wall rows run right after its pairs (wall_contacts.hpp):
+        // they write only the wall columns, so the order of blocks does not matter to them.
+        walls_.prepare(v);
         // Maxima and integer counts: the reduction order cannot change the result.
+        struct Acc {
+            ContactStats pairs, walls;
+        };
+        auto merge_acc = [](Acc lhs, const Acc& rhs) {
+            return Acc{merge(lhs.pairs, rhs.pairs), merge(lhs.walls, rhs.walls)};
+        };
         auto& stats = v.template get<ParticleContactStats>();
+        auto& wall_stats = v.template get<WallContactStats>();
         const std::size_t block = nl.block;
         const std::size_t blocks = (n + block - 1) / block;
         auto zero = [&](std::size_t begin, std::size_t end) {
@@ -246,15 +263,20 @@ public:
                 std::fill(tp[k] + begin, tp[k] + end, 0.0);
             }
         };
-        auto block_range = [&](std::size_t b, ContactStats acc) {
+        auto block_range = [&](std::size_t b, Acc acc) {
             const std::size_t begin = b * block, end = std::min(n, (b + 1) * block);
             const std::size_t next_end = std::min(n, (b + 2) * block);
             if (b % 2 == 0)
                 zero(begin, next_end);
-            return owners(begin, end, next_end, acc);
+            acc.pairs = owners(begin, end, next_end, acc.pairs);
+            const auto [q_begin, q_end] = walls_.rows(begin, end);
+            acc.walls = walls_.run(dt, q_begin, q_end, acc.walls);
+            return acc;
         };
         if (blocks <= 1) { // one block: skip the task machinery (tests, tiny scenes)
-            static_cast<ContactStats&>(stats) = block_range(0, ContactStats{});
+            const Acc acc = block_range(0, Acc{});
+            static_cast<ContactStats&>(stats) = acc.pairs;
+            static_cast<ContactStats&>(wall_stats) = acc.walls;
             partners(0, n);
             return;
         }
@@ -262,16 +284,18 @@ public:
         auto phase = [&](std::size_t parity) {
             const std::size_t in_phase = (blocks - parity + 1) / 2;
             return tbb::parallel_reduce(
-                tbb::blocked_range<std::size_t>(0, in_phase, 1), ContactStats{},
-                [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
+                tbb::blocked_range<std::size_t>(0, in_phase, 1), Acc{},
+                [&](const tbb::blocked_range<std::size_t>& r, Acc acc) {
                     for (std::size_t k = r.begin(); k != r.end(); ++k)
                         acc = block_range(2 * k + parity, acc);
                     return acc;
                 },
-                [](ContactStats lhs, const ContactStats& rhs) { return merge(lhs, rhs); });
+                merge_acc);
         };
-        const ContactStats even = phase(0);
-        static_cast<ContactStats&>(stats) = merge(even, phase(1));
+        const Acc even = phase(0);
+        const Acc all = merge_acc(even, phase(1));
+        static_cast<ContactStats&>(stats) = all.pairs;
+        static_cast<ContactStats&>(wall_stats) = all.walls;
         parallel_for_blocks(n, partners, 1024);
     }
 
@@ -279,6 +303,7 @@ private:
     std::size_t count_;
     std::vector<Law> laws_;
     bool avx512_ = false;
+    WallLoop<Law> walls_;
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };

@@ -1,5 +1,9 @@
 #pragma once
-// Particle-wall contacts with the box walls the scene chose (Walls), for any ContactLaw.
+// Particle-wall contacts with the box walls the scene chose (Walls), for any ContactLaw: the wall
+// part of the contact pass. It is not a system of its own: ParticleContacts runs it on each
+// contact block right after the block's particle pairs, in the same task, while the block's
+// positions, velocities and spins are still in cache (particle_contacts.hpp gives what that
+// bought). Its AVX-512 form fetches ahead the springs and masses, which only this loop reads.
 // A wall is the plane x_a = lo_a or x_a = hi_a of the Domain, with infinite mass and at rest:
 //   delta = r - |x_a - plane|,  n = the outward wall normal seen from the particle,
 //   v_rel = v + w x (r n),  m_ab = m.
@@ -13,15 +17,10 @@
 #include "components/dem_fields.hpp"
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
-#include "engine/access.hpp"
-#include "engine/step_context.hpp"
 #include "systems/dem/contact_law.hpp"
 #include "systems/dem/contacts_avx512.hpp"
 #include "systems/dem/linear_spring_dashpot.hpp"
 #include "systems/dem/wall_geometry.hpp"
-
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <type_traits>
@@ -30,16 +29,9 @@
 namespace fb::dem {
 
 template <contact::ContactLaw Law>
-class WallContacts {
+class WallLoop {
 public:
-    static constexpr std::string_view name = "dem_wall_contacts";
-    using reads = Reads<particle::Position, particle::Velocity, particle::AngularVelocity,
-                        particle::Diameter, particle::Mass, particle::Material, Domain, Walls,
-                        NeighborList>;
-    using writes = Writes<WallSpring, WallContactMask, WallContactStats, particle::WallForce,
-                          particle::WallTorque>;
-
-    explicit WallContacts(const MaterialTable& t) {
+    explicit WallLoop(const MaterialTable& t) {
         for (const auto& m : t.wall) {
             laws_.emplace_back(m);
             ContactMaterial slip = m;
@@ -52,22 +44,19 @@ public:
             avx512_ = laws_.size() == 1 && simd::contact_kernel() == simd::Kernel::avx512;
     }
 
+    // Takes this step's columns from the contact system's view (which declares them); on a new
+    // list build or a reorder zeroes the wall force and torque of every particle, since those
+    // that left the near-wall list are not visited again.
     template <class V>
-    void run(const StepContext& ctx, V& v) {
+    void prepare(V& v) {
         auto x = v.template get<particle::Position>();
         auto u = v.template get<particle::Velocity>();
         auto w = v.template get<particle::AngularVelocity>();
-        auto d = v.template get<particle::Diameter>();
-        auto m = v.template get<particle::Mass>();
-        auto mat = v.template get<particle::Material>();
-        const auto& dom = v.template get<Domain>();
-        const auto& walls = v.template get<Walls>();
         auto spr = v.template get<WallSpring>();
-        auto mask = v.template get<WallContactMask>();
-        const double* xc[3] = {x.comp(0), x.comp(1), x.comp(2)};
         auto f = v.template get<particle::WallForce>();
         auto t = v.template get<particle::WallTorque>();
-        const double dt = ctx.dt;
+        const auto& dom = v.template get<Domain>();
+        const auto& walls = v.template get<Walls>();
         const auto& nl = v.template get<NeighborList>();
         if (nl.generation != generation_ || f.size() != size_) {
             // A new list (or a reorder): particles that left the near-wall list keep no force.
@@ -78,99 +67,105 @@ public:
             generation_ = nl.generation;
             size_ = f.size();
         }
-        const std::uint32_t* near = nl.near_wall.data();
-        simd::WallArrays wa{};
+        a_ = {x.comp(0), x.comp(1), x.comp(2), u.comp(0), u.comp(1), u.comp(2),
+              w.comp(0), w.comp(1), w.comp(2), v.template get<particle::Diameter>().comp(0),
+              v.template get<particle::Mass>().comp(0), {},
+              v.template get<WallContactMask>().comp(0), f.comp(0), f.comp(1), f.comp(2),
+              t.comp(0), t.comp(1), t.comp(2), {}, {}, {}, {}};
+        for (int k = 0; k < 18; ++k)
+            a_.spring[k] = spr.comp(k);
+        for (int k = 0; k < 3; ++k) {
+            a_.lo[k] = dom.lo[k];
+            a_.hi[k] = dom.hi[k];
+        }
+        for (int k = 0; k < 6; ++k) {
+            a_.present[k] = walls.present[k];
+            a_.frictionless[k] = walls.frictionless[k];
+        }
+        material_ = v.template get<particle::Material>().comp(0);
+        near_ = nl.near_wall.data();
+        near_end_ = near_ + nl.near_wall.size();
+    }
+
+    // The near-wall particles among the rows [begin, end), as positions in near_wall (the list is
+    // in increasing order).
+    [[nodiscard]] std::pair<std::size_t, std::size_t> rows(std::size_t begin,
+                                                           std::size_t end) const noexcept {
+        const auto lo = std::lower_bound(near_, near_end_, begin);
+        const auto hi = std::lower_bound(lo, near_end_, end);
+        return {static_cast<std::size_t>(lo - near_), static_cast<std::size_t>(hi - near_)};
+    }
+
+    // The wall contacts of near_wall[q_begin, q_end): their springs, the wall force and torque of
+    // each (written, not added), and the statistics added to acc.
+    ContactStats run(double dt, std::size_t q_begin, std::size_t q_end, ContactStats acc) {
+        const simd::WallArrays& a = a_;
+        const std::uint32_t* const near = near_;
         if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
             if (avx512_) {
-                wa = {x.comp(0), x.comp(1), x.comp(2), u.comp(0), u.comp(1), u.comp(2),
-                      w.comp(0), w.comp(1), w.comp(2), d.comp(0), m.comp(0), {}, mask.comp(0),
-                      f.comp(0), f.comp(1), f.comp(2), t.comp(0), t.comp(1), t.comp(2), {}, {},
-                      {}, {}};
-                for (int k = 0; k < 18; ++k)
-                    wa.spring[k] = spr.comp(k);
-                for (int k = 0; k < 3; ++k) {
-                    wa.lo[k] = dom.lo[k];
-                    wa.hi[k] = dom.hi[k];
-                }
-                for (int k = 0; k < 6; ++k) {
-                    wa.present[k] = walls.present[k];
-                    wa.frictionless[k] = walls.frictionless[k];
-                }
+                const Law& l = laws_[0];
+                return simd::lsd_walls_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()}, dt,
+                                              near, q_begin, q_end, acc);
             }
         }
-        auto body = [&](const tbb::blocked_range<std::size_t>& r, ContactStats acc) {
-            if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
-                if (avx512_) {
-                    const Law& l = laws_[0];
-                    return simd::lsd_walls_avx512(wa, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
-                                                  dt, near, r.begin(), r.end(), acc);
+        const double* xc[3] = {a.x0, a.x1, a.x2};
+        for (std::size_t q = q_begin; q != q_end; ++q) {
+            const std::size_t i = near[q];
+            const double ri = 0.5 * a.dia[i];
+            Vec3 fi{}, ti{};
+            std::uint8_t bits = a.mask[i];
+            for (int wall = 0; wall < 6; ++wall) {
+                if (!a.present[wall])
+                    continue;
+                const int ax = wall / 2;
+                const double delta = wall_overlap(wall, xc[ax][i], a.lo[ax], a.hi[ax], ri);
+                const auto bit = static_cast<std::uint8_t>(1u << wall);
+                if (delta <= 0 && !(bits & bit))
+                    continue; // the common case: away from this wall, spring already zero
+                double* s0 = a.spring[3 * wall];
+                double* s1 = a.spring[3 * wall + 1];
+                double* s2 = a.spring[3 * wall + 2];
+                if (delta <= 0) { // contact ended: the spring resets
+                    s0[i] = s1[i] = s2[i] = 0.0;
+                    bits = static_cast<std::uint8_t>(bits & ~bit);
+                    continue;
                 }
+                bits = static_cast<std::uint8_t>(bits | bit);
+                const Vec3 nrm = wall_normal(wall);
+                const Vec3 vi{a.u0[i], a.u1[i], a.u2[i]};
+                const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};
+                contact::Pair p{delta, nrm, vi + cross(wi, ri * nrm), a.mass[i]};
+                Vec3 s{s0[i], s1[i], s2[i]};
+                const Law& law = (a.frictionless[wall] ? slip_laws_ : laws_)[material_[i]];
+                const contact::Result res = law.evaluate(p, s, dt);
+                s0[i] = s.x;
+                s1[i] = s.y;
+                s2[i] = s.z;
+                fi += res.force;
+                ti += cross(ri * nrm, res.tangential);
+                acc.max_overlap_ratio = std::max(acc.max_overlap_ratio, delta / a.dia[i]);
+                ++acc.contacts;
+                acc.sliding += res.sliding ? 1 : 0;
             }
-            for (std::size_t q = r.begin(); q != r.end(); ++q) {
-                const std::size_t i = near[q];
-                const double ri = 0.5 * d[i];
-                Vec3 fi{}, ti{};
-                std::uint8_t bits = mask[i];
-                for (int wall = 0; wall < 6; ++wall) {
-                    if (!walls.present[wall])
-                        continue;
-                    const int a = wall / 2;
-                    const double delta = wall_overlap(wall, xc[a][i], dom.lo[a], dom.hi[a], ri);
-                    const auto bit = static_cast<std::uint8_t>(1u << wall);
-                    if (delta <= 0 && !(bits & bit))
-                        continue; // the common case: away from this wall, spring already zero
-                    double* s0 = spr.comp(3 * wall);
-                    double* s1 = spr.comp(3 * wall + 1);
-                    double* s2 = spr.comp(3 * wall + 2);
-                    if (delta <= 0) { // contact ended: the spring resets
-                        s0[i] = s1[i] = s2[i] = 0.0;
-                        bits = static_cast<std::uint8_t>(bits & ~bit);
-                        continue;
-                    }
-                    bits = static_cast<std::uint8_t>(bits | bit);
-                    const Vec3 nrm = wall_normal(wall);
-                    const Vec3 vi{u(i, 0), u(i, 1), u(i, 2)};
-                    const Vec3 wi{w(i, 0), w(i, 1), w(i, 2)};
-                    contact::Pair p{delta, nrm, vi + cross(wi, ri * nrm), m[i]};
-                    Vec3 s{s0[i], s1[i], s2[i]};
-                    const Law& law = (walls.frictionless[wall] ? slip_laws_ : laws_)[mat[i]];
-                    const contact::Result res = law.evaluate(p, s, dt);
-                    s0[i] = s.x;
-                    s1[i] = s.y;
-                    s2[i] = s.z;
-                    fi += res.force;
-                    ti += cross(ri * nrm, res.tangential);
-                    acc.max_overlap_ratio = std::max(acc.max_overlap_ratio, delta / d[i]);
-                    ++acc.contacts;
-                    acc.sliding += res.sliding ? 1 : 0;
-                }
-                mask[i] = bits;
-                f(i, 0) = fi.x;
-                f(i, 1) = fi.y;
-                f(i, 2) = fi.z;
-                t(i, 0) = ti.x;
-                t(i, 1) = ti.y;
-                t(i, 2) = ti.z;
-            }
-            return acc;
-        };
-        auto& stats = v.template get<WallContactStats>();
-        constexpr std::size_t grain = 2048;
-        const std::size_t n_near = nl.near_wall.size();
-        if (n_near <= grain) { // one block: skip the task machinery (tests, tiny scenes)
-            static_cast<ContactStats&>(stats) =
-                body(tbb::blocked_range<std::size_t>(0, n_near, grain), ContactStats{});
-            return;
+            a.mask[i] = bits;
+            a.f0[i] = fi.x;
+            a.f1[i] = fi.y;
+            a.f2[i] = fi.z;
+            a.t0[i] = ti.x;
+            a.t1[i] = ti.y;
+            a.t2[i] = ti.z;
         }
-        static_cast<ContactStats&>(stats) = tbb::parallel_reduce(
-            tbb::blocked_range<std::size_t>(0, n_near, grain), ContactStats{}, body,
-            [](ContactStats a, const ContactStats& b) { return merge(a, b); });
+        return acc;
     }
 
 private:
     std::vector<Law> laws_;
     std::vector<Law> slip_laws_; // the same with mu_f = 0, for Walls::frictionless
     bool avx512_ = false;
+    simd::WallArrays a_{};
+    const std::uint8_t* material_ = nullptr;
+    const std::uint32_t* near_ = nullptr;
+    const std::uint32_t* near_end_ = nullptr;
     std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
     std::size_t size_ = 0;
 };
