@@ -11,7 +11,11 @@ namespace fb {
 struct Schedule::Graph {
     tbb::flow::graph g;
     tbb::flow::broadcast_node<tbb::flow::continue_msg> start{g};
-    std::vector<std::unique_ptr<tbb::flow::continue_node<tbb::flow::continue_msg>>> nodes;
+    // The nodes as graph nodes, and as the senders and receivers the edges join (a node is one
+    // of the two continue_node types below, by Schedule::concurrent_nodes()).
+    std::vector<std::unique_ptr<tbb::flow::graph_node>> nodes;
+    std::vector<tbb::flow::sender<tbb::flow::continue_msg>*> out;
+    std::vector<tbb::flow::receiver<tbb::flow::continue_msg>*> in;
     const StepContext* ctx = nullptr;
     std::mutex error_mutex;
     std::exception_ptr error;
@@ -23,7 +27,8 @@ Schedule::~Schedule() = default;
 
 Schedule::Schedule(Schedule&& o) noexcept
     : world_(o.world_), name_(std::move(o.name_)), nodes_(std::move(o.nodes_)),
-      edges_(std::move(o.edges_)), serial_(o.serial_), graph_(std::move(o.graph_)) {}
+      edges_(std::move(o.edges_)), serial_(o.serial_), concurrent_nodes_(o.concurrent_nodes_),
+      graph_(std::move(o.graph_)) {}
 
 void Schedule::add_node(std::string name, std::vector<Access> acc, Poison poison, Body body) {
     if (graph_)
@@ -81,31 +86,42 @@ void Schedule::build() {
     Graph& G = *graph_;
     for (auto& n : nodes_) {
         Node* node = n.get();
-        G.nodes.push_back(std::make_unique<tbb::flow::continue_node<tbb::flow::continue_msg>>(
-            G.g, [this, node, &G](const tbb::flow::continue_msg&) {
-                {
-                    // After a failure the remaining nodes of this step do nothing.
-                    std::lock_guard lock(G.error_mutex);
-                    if (G.error)
-                        return;
-                }
-                try {
-                    run_node(*node, *G.ctx);
-                } catch (...) {
-                    std::lock_guard lock(G.error_mutex);
-                    if (!G.error)
-                        G.error = std::current_exception();
-                }
-            }));
+        auto run = [this, node, &G](const tbb::flow::continue_msg&) {
+            {
+                // After a failure the remaining nodes of this step do nothing.
+                std::lock_guard lock(G.error_mutex);
+                if (G.error)
+                    return;
+            }
+            try {
+                run_node(*node, *G.ctx);
+            } catch (...) {
+                std::lock_guard lock(G.error_mutex);
+                if (!G.error)
+                    G.error = std::current_exception();
+            }
+        };
+        if (concurrent_nodes_) { // each node a task: independent nodes may run at once
+            auto c = std::make_unique<tbb::flow::continue_node<tbb::flow::continue_msg>>(G.g, run);
+            G.out.push_back(c.get());
+            G.in.push_back(c.get());
+            G.nodes.push_back(std::move(c));
+        } else { // each node run by the thread that completed its last predecessor
+            auto c = std::make_unique<
+                tbb::flow::continue_node<tbb::flow::continue_msg, tbb::flow::lightweight>>(G.g, run);
+            G.out.push_back(c.get());
+            G.in.push_back(c.get());
+            G.nodes.push_back(std::move(c));
+        }
     }
     std::vector<bool> has_pred(nodes_.size(), false);
     for (const auto& e : edges_) {
-        tbb::flow::make_edge(*G.nodes[e.from], *G.nodes[e.to]);
+        tbb::flow::make_edge(*G.out[e.from], *G.in[e.to]);
         has_pred[e.to] = true;
     }
     for (std::size_t i = 0; i < nodes_.size(); ++i)
         if (!has_pred[i])
-            tbb::flow::make_edge(G.start, *G.nodes[i]);
+            tbb::flow::make_edge(G.start, *G.in[i]);
 }
 
 void Schedule::run_node(Node& n, const StepContext& ctx) {

@@ -17,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <ostream>
+#include <stdexcept>
 #include <span>
 #include <string>
 #include <string_view>
@@ -72,6 +73,19 @@ public:
     // Adds `inner` as one node that runs it `substeps` times with dt / substeps.
     void add_subcycle(std::string name, Schedule inner, int substeps);
 
+    // Whether independent nodes of the graph may run at the same time (each node a task), or each
+    // node runs on the thread that completed its last predecessor (TBB's lightweight policy; the
+    // default). Every system's own loops are data-parallel over all threads, so running two of
+    // them at once only splits the threads between them: with it, the coupled 45 000-particle A
+    // bed ran 0.75x as fast on 2 threads, the settled B bed 0.91x (session 15, bench/README.md).
+    // The edges, and so the results, are the same either way. Set before build().
+    void set_concurrent_nodes(bool on) {
+        if (graph_)
+            throw std::logic_error("schedule '" + name_ + "': set_concurrent_nodes() after build()");
+        concurrent_nodes_ = on;
+    }
+    [[nodiscard]] bool concurrent_nodes() const noexcept { return concurrent_nodes_; }
+
     // Derives the edges and builds the flow graph. Called once, after the last add().
     void build();
 
@@ -80,7 +94,15 @@ public:
     // The same systems in registration order on this thread.
     void run_step_serial(const StepContext& ctx);
 
-    void set_serial(bool serial) noexcept { serial_ = serial; }
+    // Serial: every node in registration order, no two at once (nested schedules too); each
+    // system's own data-parallel loops still use every thread. The graph's concurrency of nodes
+    // is then off, which `fluidbed bench --serial` measures.
+    void set_serial(bool serial) noexcept {
+        serial_ = serial;
+        for (auto& n : nodes_)
+            if (n->nested)
+                n->nested->set_serial(serial);
+    }
 
     [[nodiscard]] bool serial() const noexcept { return serial_; }
 
@@ -142,6 +164,7 @@ private:
     std::vector<std::unique_ptr<Node>> nodes_;
     std::vector<Edge> edges_;
     bool serial_ = false;
+    bool concurrent_nodes_ = false;
     struct Graph;
     std::unique_ptr<Graph> graph_;
 };

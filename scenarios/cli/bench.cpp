@@ -56,6 +56,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     auto sim = s.build(p);
     RunOptions ro;
     ro.threads = opt.threads;
+    ro.serial = opt.serial;
     ro.quiet = true;
     sim->prepare(ro);
     if (opt.restart.empty())

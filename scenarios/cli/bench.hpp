@@ -12,6 +12,7 @@ struct BenchOptions {
     std::string json;
     std::string csv;
     std::string restart; // checkpoint to start from instead of the initial state
+    bool serial = false; // nodes one at a time (each system's loops still parallel)
 };
 
 // Runs a scenario for `warmup` untimed then `steps` timed outer steps and prints the per-system

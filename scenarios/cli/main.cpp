@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
     run->add_option("--threads", opt.threads, "worker threads (0: all cores)")
         ->check(CLI::Range(0, 1024));
     run->add_option("--restart", opt.restart, "continue from this checkpoint");
-    run->add_flag("--serial", opt.serial, "run systems in order on one thread");
+    run->add_flag("--serial", opt.serial, "run systems one at a time, in order");
     run->add_flag("--overwrite", overwrite, "replace an earlier run in --out");
     run->add_option("--progress", opt.progress_seconds, "seconds between progress lines");
 
@@ -138,6 +138,8 @@ int main(int argc, char** argv) {
     bench->add_option("--steps", bopt.steps, "timed outer steps")->check(CLI::Range(1, 100000000));
     bench->add_option("--warmup", bopt.warmup, "untimed steps first")->check(CLI::Range(0, 100000000));
     bench->add_option("--threads", bopt.threads, "worker threads (0: all cores)");
+    bench->add_flag("--serial", bopt.serial,
+                    "one system at a time (each system's own loops still use every thread)");
     bench->add_option("--json", bopt.json, "also write the result as JSON");
     bench->add_option("--csv", bopt.csv, "also write the per-system table as CSV");
     bench->add_option("--restart", bopt.restart,

@@ -74,6 +74,7 @@ TEST_CASE("independent readers of one resource run concurrently after its writer
     w.emplace<B>();
     w.emplace<Log>();
     Schedule s(w);
+    s.set_concurrent_nodes(true); // the default runs each node on one thread, in turn
     s.add<WriteA>();
     auto& r0 = s.add<ReadA<0>>();
     auto& r1 = s.add<ReadA<1>>();
