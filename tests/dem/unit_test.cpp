@@ -291,6 +291,78 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     CHECK(dtq <= 1e-12 * t_max);
 }
 
+// Why: the wall contacts run inside the contact pass, block by block, each block over its share
+// of the near-wall list (WallLoop::rows); a wrong cut would skip or repeat a block's wall
+// contacts. A shuffled lattice pressed against all six walls puts wall contacts in every block;
+// the wall force and torque of every particle must equal a direct evaluation of each wall.
+TEST_CASE("wall contacts over several contact blocks equal a direct evaluation per wall") {
+    const std::size_t nx = 18, ny = 18, nz = 16, n = nx * ny * nz; // 5184: blocks of 2048
+    const double d = 5e-4, pitch = 0.9985 * d, dt = 1e-6, press = 2e-6;
+    Domain dom; // the outer lattice sites overlap their walls by ~press
+    dom.lo = {-0.5 * d + press, -0.5 * d + press, -0.5 * d + press};
+    dom.hi = {double(nx - 1) * pitch + 0.5 * d - press, double(ny - 1) * pitch + 0.5 * d - press,
+              double(nz - 1) * pitch + 0.5 * d - press};
+    Rig r(geldart_b_material(), n, dt, {true, true, true, true, true, true}, {0, 0, 0}, dom, 1e-4);
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(5));
+    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
+    r.build();
+    std::vector<std::array<double, 3>> v0(n), w0(n); // the state the contact loop sees (as above)
+    for (std::size_t q = 0; q < n; ++q) {
+        v0[q] = r.v(q);
+        w0[q] = r.om(q);
+    }
+    r.step();
+    const auto& nl = r.w.get<dem::NeighborList>();
+    REQUIRE(nl.block == 2048);
+    const contact::LinearSpringDashpot law(geldart_b_material());
+    auto dia = r.w.span<particle::Diameter>();
+    auto mass = r.w.span<particle::Mass>();
+    std::vector<dem::Vec3> f(n), t(n);
+    std::array<std::int64_t, 3> per_block{};
+    std::int64_t touching = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+        const auto xq = r.x(q);
+        const double rq = 0.5 * dia[q];
+        for (int wall = 0; wall < 6; ++wall) {
+            const int a = wall / 2;
+            const double gap = wall % 2 ? dom.hi[a] - xq[a] : xq[a] - dom.lo[a];
+            if (rq - gap <= 0)
+                continue;
+            ++touching;
+            ++per_block[q / nl.block];
+            dem::Vec3 nrm{};
+            (a == 0 ? nrm.x : a == 1 ? nrm.y : nrm.z) = wall % 2 ? 1.0 : -1.0;
+            const dem::Vec3 vq{v0[q][0], v0[q][1], v0[q][2]}, wq{w0[q][0], w0[q][1], w0[q][2]};
+            dem::Vec3 s{};
+            const auto res = law.evaluate({rq - gap, nrm, vq + cross(wq, rq * nrm), mass[q]}, s, dt);
+            f[q] += res.force;
+            t[q] += cross(rq * nrm, res.tangential);
+        }
+    }
+    CHECK(touching == r.wall_contacts());
+    for (const auto c : per_block)
+        CHECK(c > 200); // every block has wall contacts of its own
+    auto fw = r.w.span<particle::WallForce>();
+    auto tw = r.w.span<particle::WallTorque>();
+    double f_max = 0, t_max = 0, df = 0, dtq = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+        const dem::Vec3 fk{fw(q, 0), fw(q, 1), fw(q, 2)}, tk{tw(q, 0), tw(q, 1), tw(q, 2)};
+        f_max = std::max(f_max, std::sqrt(dot(f[q], f[q])));
+        t_max = std::max(t_max, std::sqrt(dot(t[q], t[q])));
+        const dem::Vec3 ef = fk - f[q], et = tk - t[q];
+        df = std::max(df, std::sqrt(dot(ef, ef)));
+        dtq = std::max(dtq, std::sqrt(dot(et, et)));
+    }
+    MESSAGE("wall contacts " << touching << " (blocks: " << per_block[0] << ", " << per_block[1]
+                             << ", " << per_block[2] << "); largest difference: force "
+                             << df / f_max << ", torque " << dtq / t_max << " of the largest");
+    CHECK(t_max > 0);
+    CHECK(df <= 1e-12 * f_max);
+    CHECK(dtq <= 1e-12 * t_max);
+}
+
 // Why: the AVX-512 loop has its own code for the rare branches of the law: the exact root for a
 // spring far out of the tangent plane (x = (n.s)^2/|s|^2 >= 1e-4), Coulomb sliding, contacts
 // that end, and pairs whose reaction crosses into another block. A settling bed hardly reaches
