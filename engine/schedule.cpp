@@ -101,18 +101,16 @@ void Schedule::build() {
                     G.error = std::current_exception();
             }
         };
-        if (concurrent_nodes_) { // each node a task: independent nodes may run at once
-            auto c = std::make_unique<tbb::flow::continue_node<tbb::flow::continue_msg>>(G.g, run);
+        auto keep = [&G](auto c) {
             G.out.push_back(c.get());
             G.in.push_back(c.get());
             G.nodes.push_back(std::move(c));
-        } else { // each node run by the thread that completed its last predecessor
-            auto c = std::make_unique<
-                tbb::flow::continue_node<tbb::flow::continue_msg, tbb::flow::lightweight>>(G.g, run);
-            G.out.push_back(c.get());
-            G.in.push_back(c.get());
-            G.nodes.push_back(std::move(c));
-        }
+        };
+        using Msg = tbb::flow::continue_msg;
+        if (concurrent_nodes_) // each node a task: independent nodes may run at once
+            keep(std::make_unique<tbb::flow::continue_node<Msg>>(G.g, run));
+        else // each node run by the thread that completed its last predecessor
+            keep(std::make_unique<tbb::flow::continue_node<Msg, tbb::flow::lightweight>>(G.g, run));
     }
     std::vector<bool> has_pred(nodes_.size(), false);
     for (const auto& e : edges_) {
