@@ -46,6 +46,18 @@ void jittered_lattice(Rig& r, std::array<std::size_t, 3> cells, double d, double
                       {vel(g), vel(g), vel(g)}, d * (1 + j.size * jit(g) / j.position), 2525,
                       {spin(g), spin(g), spin(g)});
 }
+
+// (largest |want_q|, largest |got_q - want_q|) over the particles, got a 3-component column.
+template <class Span>
+std::pair<double, double> largest(const std::vector<dem::Vec3>& want, Span got) {
+    double big = 0, diff = 0;
+    for (std::size_t q = 0; q < want.size(); ++q) {
+        const dem::Vec3 e = dem::Vec3{got(q, 0), got(q, 1), got(q, 2)} - want[q];
+        big = std::max(big, std::sqrt(dot(want[q], want[q])));
+        diff = std::max(diff, std::sqrt(dot(e, e)));
+    }
+    return {big, diff};
+}
 } // namespace
 
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
@@ -271,17 +283,8 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
         }
     CHECK(touching == r.pp_contacts());
     CHECK(touching > std::int64_t(n)); // a dense bed: ~1.6 contacts per particle
-    auto fc = r.w.span<particle::ContactForce>();
-    auto tc = r.w.span<particle::ContactTorque>();
-    double f_max = 0, t_max = 0, df = 0, dtq = 0;
-    for (std::size_t q = 0; q < n; ++q) {
-        const dem::Vec3 fk{fc(q, 0), fc(q, 1), fc(q, 2)}, tk{tc(q, 0), tc(q, 1), tc(q, 2)};
-        f_max = std::max(f_max, std::sqrt(dot(f[q], f[q])));
-        t_max = std::max(t_max, std::sqrt(dot(t[q], t[q])));
-        const dem::Vec3 ef = fk - f[q], et = tk - t[q];
-        df = std::max(df, std::sqrt(dot(ef, ef)));
-        dtq = std::max(dtq, std::sqrt(dot(et, et)));
-    }
+    const auto [f_max, df] = largest(f, r.w.span<particle::ContactForce>());
+    const auto [t_max, dtq] = largest(t, r.w.span<particle::ContactTorque>());
     MESSAGE("largest difference: force " << df / f_max << ", torque " << dtq / t_max
                                          << " of the largest; " << touching << " contacts, "
                                          << own << " pairs within a block, " << next << " into the next, "
@@ -344,17 +347,8 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
     CHECK(touching == r.wall_contacts());
     for (const auto c : per_block)
         CHECK(c > 200); // every block has wall contacts of its own
-    auto fw = r.w.span<particle::WallForce>();
-    auto tw = r.w.span<particle::WallTorque>();
-    double f_max = 0, t_max = 0, df = 0, dtq = 0;
-    for (std::size_t q = 0; q < n; ++q) {
-        const dem::Vec3 fk{fw(q, 0), fw(q, 1), fw(q, 2)}, tk{tw(q, 0), tw(q, 1), tw(q, 2)};
-        f_max = std::max(f_max, std::sqrt(dot(f[q], f[q])));
-        t_max = std::max(t_max, std::sqrt(dot(t[q], t[q])));
-        const dem::Vec3 ef = fk - f[q], et = tk - t[q];
-        df = std::max(df, std::sqrt(dot(ef, ef)));
-        dtq = std::max(dtq, std::sqrt(dot(et, et)));
-    }
+    const auto [f_max, df] = largest(f, r.w.span<particle::WallForce>());
+    const auto [t_max, dtq] = largest(t, r.w.span<particle::WallTorque>());
     MESSAGE("wall contacts " << touching << " (blocks: " << per_block[0] << ", " << per_block[1]
                              << ", " << per_block[2] << "); largest difference: force "
                              << df / f_max << ", torque " << dtq / t_max << " of the largest");
