@@ -488,7 +488,6 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
     const WallArrays a = in; // a local copy: the stores below cannot alias its pointers
     WallChunk c;
     int cnt = 0;
-    const double* xc[3] = {a.x0, a.x1, a.x2};
     for (std::size_t q = begin; q != end; ++q) {
         if (cnt > chunk_cap - 6) {
             evaluate_walls(c, cnt, law, dt, acc);
@@ -513,22 +512,12 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
         a.f0[i] = a.f1[i] = a.f2[i] = 0.0; // the scalar loop's fi, ti start at zero
         a.t0[i] = a.t1[i] = a.t2[i] = 0.0;
         for (int wall = 0; wall < 6; ++wall) {
-            if (!a.present[wall])
+            double delta = 0;
+            if (!touches_wall(a, wall, i, ri, bits, delta))
                 continue;
-            const int ax = wall / 2;
-            const double delta = wall_overlap(wall, xc[ax][i], a.lo[ax], a.hi[ax], ri);
-            const auto bit = static_cast<std::uint8_t>(1u << wall);
-            if (delta <= 0 && !(bits & bit))
-                continue;
-            double* s0 = a.spring[3 * wall];
-            double* s1 = a.spring[3 * wall + 1];
-            double* s2 = a.spring[3 * wall + 2];
-            if (delta <= 0) { // contact ended: the spring resets
-                s0[i] = s1[i] = s2[i] = 0.0;
-                bits = static_cast<std::uint8_t>(bits & ~bit);
-                continue;
-            }
-            bits = static_cast<std::uint8_t>(bits | bit);
+            const double* s0 = a.spring[3 * wall];
+            const double* s1 = a.spring[3 * wall + 1];
+            const double* s2 = a.spring[3 * wall + 2];
             const Vec3 nrm = wall_normal(wall);
             const Vec3 vi{a.u0[i], a.u1[i], a.u2[i]};
             const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};

@@ -17,6 +17,7 @@
 // The binary is built for baseline x86-64; only this file's functions use AVX-512, and only
 // after the CPU check. Scenes with more than one material take the scalar loop.
 #include "components/dem_fields.hpp"
+#include "systems/dem/wall_geometry.hpp"
 #include "engine/simd_kernel.hpp"
 
 #include <cstddef>
@@ -67,6 +68,28 @@ struct WallArrays {
     double lo[3], hi[3];  // the domain's walls
     bool present[6], frictionless[6];
 };
+
+// The per-wall bookkeeping both wall loops share (wall_contacts.hpp and its vector form): whether
+// particle i (radius r) touches wall w, with its overlap delta [m] and its bit set; a contact
+// that has just ended gets a zero spring and its bit cleared. An absent wall is never touched.
+[[nodiscard]] inline bool touches_wall(const WallArrays& a, int wall, std::size_t i, double r,
+                                       std::uint8_t& bits, double& delta) noexcept {
+    if (!a.present[wall])
+        return false;
+    const int ax = wall / 2;
+    const double* const xa = ax == 0 ? a.x0 : ax == 1 ? a.x1 : a.x2;
+    delta = wall_overlap(wall, xa[i], a.lo[ax], a.hi[ax], r);
+    const auto bit = static_cast<std::uint8_t>(1u << wall);
+    if (delta <= 0) {
+        if (bits & bit) { // contact ended: the spring resets
+            a.spring[3 * wall][i] = a.spring[3 * wall + 1][i] = a.spring[3 * wall + 2][i] = 0.0;
+            bits = static_cast<std::uint8_t>(bits & ~bit);
+        }
+        return false; // the common case: away from this wall, spring already zero
+    }
+    bits = static_cast<std::uint8_t>(bits | bit);
+    return true;
+}
 
 [[nodiscard]] ContactStats lsd_walls_avx512(const WallArrays& a, const LsdConstants& law,
                                             double dt, const std::uint32_t* near,

@@ -108,29 +108,18 @@ public:
                                               near, q_begin, q_end, acc);
             }
         }
-        const double* xc[3] = {a.x0, a.x1, a.x2};
         for (std::size_t q = q_begin; q != q_end; ++q) {
             const std::size_t i = near[q];
             const double ri = 0.5 * a.dia[i];
             Vec3 fi{}, ti{};
             std::uint8_t bits = a.mask[i];
             for (int wall = 0; wall < 6; ++wall) {
-                if (!a.present[wall])
+                double delta = 0;
+                if (!simd::touches_wall(a, wall, i, ri, bits, delta))
                     continue;
-                const int ax = wall / 2;
-                const double delta = wall_overlap(wall, xc[ax][i], a.lo[ax], a.hi[ax], ri);
-                const auto bit = static_cast<std::uint8_t>(1u << wall);
-                if (delta <= 0 && !(bits & bit))
-                    continue; // the common case: away from this wall, spring already zero
                 double* s0 = a.spring[3 * wall];
                 double* s1 = a.spring[3 * wall + 1];
                 double* s2 = a.spring[3 * wall + 2];
-                if (delta <= 0) { // contact ended: the spring resets
-                    s0[i] = s1[i] = s2[i] = 0.0;
-                    bits = static_cast<std::uint8_t>(bits & ~bit);
-                    continue;
-                }
-                bits = static_cast<std::uint8_t>(bits | bit);
                 const Vec3 nrm = wall_normal(wall);
                 const Vec3 vi{a.u0[i], a.u1[i], a.u2[i]};
                 const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};

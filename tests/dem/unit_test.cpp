@@ -58,6 +58,23 @@ std::pair<double, double> largest(const std::vector<dem::Vec3>& want, Span got) 
     }
     return {big, diff};
 }
+
+// The velocities and spins the contact loop sees in the rig's first step, which it then runs. With
+// no force yet and no gravity the half kick is zero, so they are the initial ones, and the
+// positions it sees are those after the step (the drift moves them by v dt, the kick not at all).
+struct FirstStep {
+    std::vector<dem::Vec3> v, w;
+};
+FirstStep first_step(Rig& r, std::size_t n) {
+    FirstStep s{std::vector<dem::Vec3>(n), std::vector<dem::Vec3>(n)};
+    for (std::size_t q = 0; q < n; ++q) {
+        const auto vq = r.v(q), wq = r.om(q);
+        s.v[q] = {vq[0], vq[1], vq[2]};
+        s.w[q] = {wq[0], wq[1], wq[2]};
+    }
+    r.step();
+    return s;
+}
 } // namespace
 
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
@@ -234,14 +251,7 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
     jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
     r.build();
-    // The state the contact loop sees: the half kick is zero (no force yet, no gravity), so the
-    // velocities are these and the positions move by v dt.
-    std::vector<std::array<double, 3>> v0(n), w0(n);
-    for (std::size_t q = 0; q < n; ++q) {
-        v0[q] = r.v(q);
-        w0[q] = r.om(q);
-    }
-    r.step();
+    const FirstStep seen = first_step(r, n);
     const auto& nl = r.w.get<dem::NeighborList>();
     REQUIRE(nl.block == 2048);
     std::size_t own = 0, next = 0; // pairs within a block, and into the next one
@@ -268,8 +278,7 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
                 continue;
             ++touching;
             const dem::Vec3 nrm = (1 / dist) * dx;
-            const dem::Vec3 va{v0[a][0], v0[a][1], v0[a][2]}, vb{v0[b][0], v0[b][1], v0[b][2]};
-            const dem::Vec3 wa{w0[a][0], w0[a][1], w0[a][2]}, wb{w0[b][0], w0[b][1], w0[b][2]};
+            const dem::Vec3 va = seen.v[a], vb = seen.v[b], wa = seen.w[a], wb = seen.w[b];
             dem::Vec3 s{};
             const auto res = law.evaluate(
                 {ra + rb - dist, nrm, (va - vb) + cross(ra * wa + rb * wb, nrm),
@@ -311,12 +320,7 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
     std::shuffle(order.begin(), order.end(), std::mt19937_64(5));
     jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
     r.build();
-    std::vector<std::array<double, 3>> v0(n), w0(n); // the state the contact loop sees (as above)
-    for (std::size_t q = 0; q < n; ++q) {
-        v0[q] = r.v(q);
-        w0[q] = r.om(q);
-    }
-    r.step();
+    const FirstStep seen = first_step(r, n);
     const auto& nl = r.w.get<dem::NeighborList>();
     REQUIRE(nl.block == 2048);
     const contact::LinearSpringDashpot law(geldart_b_material());
@@ -337,7 +341,7 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
             ++per_block[q / nl.block];
             dem::Vec3 nrm{};
             (a == 0 ? nrm.x : a == 1 ? nrm.y : nrm.z) = wall % 2 ? 1.0 : -1.0;
-            const dem::Vec3 vq{v0[q][0], v0[q][1], v0[q][2]}, wq{w0[q][0], w0[q][1], w0[q][2]};
+            const dem::Vec3 vq = seen.v[q], wq = seen.w[q];
             dem::Vec3 s{};
             const auto res = law.evaluate({rq - gap, nrm, vq + cross(wq, rq * nrm), mass[q]}, s, dt);
             f[q] += res.force;
