@@ -147,6 +147,14 @@ struct NeighborList {
 // After a rebuild, a permutation or a load the rows hold only the touching pairs, in any order,
 // and align() maps them onto the new list by partner (a pair not found has separated: it is
 // dropped, which is how its spring resets).
+//
+// The spring is stored in single precision: the kernels compute in double and round the new
+// spring to float once per step when they store it. It is the largest stream of the contact
+// loop (read for every list entry, written for every touching one), and half the bytes made the
+// settled B bed's step 1.03 (1 thread) and 1.05 (2 threads) times faster (bench/README.md,
+// "Which choices bought what"). The rounding is 6e-8 of the spring per step, unbiased; a spring
+// of a settled contact (~1e-9 m) changes by ~1e-12 m per step, far above it. Checkpoints keep
+// the doubles of before, so either layout reads the other's.
 struct ContactHistory {
     static constexpr std::string_view name = "dem_contact_history";
     static constexpr std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
@@ -154,14 +162,14 @@ struct ContactHistory {
 
     std::vector<std::uint32_t> offset{0}; // n + 1
     std::vector<std::uint32_t> partner;   // per entry
-    std::vector<double> spring;           // [3 e + c]
+    std::vector<float> spring;            // [3 e + c]
     std::vector<std::uint8_t> touching;   // per entry: 1 while in contact
     std::uint64_t aligned_to = unaligned; // NeighborList::generation of the layout
 
     [[nodiscard]] std::size_t size() const noexcept { return offset.size() - 1; }
 
     [[nodiscard]] std::size_t bytes() const noexcept {
-        return offset.capacity() * 4 + partner.capacity() * 4 + spring.capacity() * 8 +
+        return offset.capacity() * 4 + partner.capacity() * 4 + spring.capacity() * sizeof(float) +
                touching.capacity();
     }
 
@@ -185,7 +193,7 @@ struct ContactHistory {
     void align(const std::vector<std::uint32_t>& l_offset, const std::vector<std::uint32_t>& l_index,
                std::uint64_t generation) {
         const std::size_t n = l_offset.size() - 1;
-        std::vector<double> s(3 * l_index.size(), 0.0);
+        std::vector<float> s(3 * l_index.size(), 0.0f);
         std::vector<std::uint8_t> t(l_index.size(), 0);
         if (size() == n)
             for (std::size_t i = 0; i < n; ++i)
@@ -245,7 +253,7 @@ struct ContactHistory {
             const std::uint32_t e = fill[a]++;
             out.partner[e] = b;
             for (int k = 0; k < 3; ++k)
-                out.spring[3 * e + k] = sign * spring[3 * q + k];
+                out.spring[3 * e + k] = sign < 0 ? -spring[3 * q + k] : spring[3 * q + k];
         });
         *this = std::move(out);
     }
@@ -296,8 +304,13 @@ struct ContactHistory {
         touching.assign(m, 1);
         is.read(reinterpret_cast<char*>(partner.data()),
                 static_cast<std::streamsize>(m * sizeof(std::uint32_t)));
-        is.read(reinterpret_cast<char*>(spring.data()),
+        std::vector<double> s(3 * m);
+        is.read(reinterpret_cast<char*>(s.data()),
                 static_cast<std::streamsize>(3 * m * sizeof(double)));
+        // Exact for a checkpoint of this layout (its doubles were floats); a spring of the
+        // double layout before rounds to the nearest float.
+        std::transform(s.begin(), s.end(), spring.begin(),
+                       [](double v) { return static_cast<float>(v); });
         aligned_to = unaligned;
     }
 };

@@ -234,10 +234,10 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
         }
         const double F0 = c.F0[q], F1 = c.F1[q], F2 = c.F2[q];
         const double C0 = c.C0[q], C1 = c.C1[q], C2 = c.C2[q];
-        double* spring = a.spring + 3 * std::size_t{c.e[q]};
-        spring[0] = c.s0[q];
-        spring[1] = c.s1[q];
-        spring[2] = c.s2[q];
+        float* spring = a.spring + 3 * std::size_t{c.e[q]};
+        spring[0] = static_cast<float>(c.s0[q]);
+        spring[1] = static_cast<float>(c.s1[q]);
+        spring[2] = static_cast<float>(c.s2[q]);
         if (j < direct_end) {
             a.f0[j] -= F0;
             a.f1[j] -= F1;
@@ -308,9 +308,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
             const char* sp =
                 reinterpret_cast<const char*>(a.spring + 3 * std::size_t{e + ahead_entries});
             _mm_prefetch(sp, _MM_HINT_T0);
-            _mm_prefetch(sp + 64, _MM_HINT_T0);
-            _mm_prefetch(sp + 128, _MM_HINT_T0);
-            _mm_prefetch(sp + 191, _MM_HINT_T0);
+            _mm_prefetch(sp + 95, _MM_HINT_T0);
         }
         while (a.offset[i0 + 1] <= e) // the row of entry e (past empty rows)
             ++i0;
@@ -352,7 +350,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
             const std::uint32_t q = e + std::uint32_t(std::countr_zero(ended));
             ended &= ended - 1;
             a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
-                a.spring[3 * std::size_t{q} + 2] = 0.0;
+                a.spring[3 * std::size_t{q} + 2] = 0.0f;
             if (a.slot[q] != NeighborList::no_slot)
                 std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
                           a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
@@ -383,10 +381,10 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
         // a deinterleave instead of three gathers.
         const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
-        const double* sp = a.spring + 3 * std::size_t{e};
-        const __m512d l0 = _mm512_maskz_loadu_pd(__mmask8(m24), sp);
-        const __m512d l1 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 8), sp + 8);
-        const __m512d l2 = _mm512_maskz_loadu_pd(__mmask8(m24 >> 16), sp + 16);
+        const float* sp = a.spring + 3 * std::size_t{e};
+        const __m512d l0 = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(m24), sp));
+        const __m512d l1 = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(m24 >> 8), sp + 8));
+        const __m512d l2 = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(m24 >> 16), sp + 16));
         const __m512d sx = _mm512_permutex2var_pd(
             _mm512_permutex2var_pd(l0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), l1),
             _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), l2);

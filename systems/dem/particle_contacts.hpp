@@ -109,7 +109,7 @@ public:
         const std::uint32_t* off = nl.offset.data();
         const std::uint32_t* nb = nl.index.data();
         const std::uint32_t* slot = nl.rev_pos.data();
-        double* spring = hist.spring.data();
+        float* spring = hist.spring.data();
         std::uint8_t* touching = hist.touching.data();
         double* pf = pair_.data();
 
@@ -136,7 +136,7 @@ public:
             const std::uint32_t* const o = off;
             const std::uint32_t* const nbr = nb;
             const std::uint32_t* const sl = slot;
-            double* const spr = spring;
+            float* const spr = spring;
             std::uint8_t* const tch = touching;
             double* const buf = pf;
             const double h = dt;
@@ -163,10 +163,10 @@ public:
                     const double rj = 0.5 * dia[j];
                     const double rsum = ri + rj;
                     const double d2 = dot(dx, dx);
-                    double* s_e = spr + 3 * e;
+                    float* s_e = spr + 3 * e;
                     if (d2 >= rsum * rsum || d2 == 0.0) {
                         if (tch[e]) { // the contact ended: its spring resets
-                            s_e[0] = s_e[1] = s_e[2] = 0.0;
+                            s_e[0] = s_e[1] = s_e[2] = 0.0f;
                             tch[e] = 0;
                             if (sl[e] != NeighborList::no_slot)
                                 std::fill(buf + 6 * sl[e], buf + 6 * sl[e] + 6, 0.0);
@@ -185,9 +185,9 @@ public:
                     contact::Pair p{rsum - dist, nrm, v_rel, 1.0 / (inv_mi + im[j])};
                     Vec3 s{s_e[0], s_e[1], s_e[2]};
                     const contact::Result res = law_row[mt[j]].evaluate(p, s, h);
-                    s_e[0] = s.x;
-                    s_e[1] = s.y;
-                    s_e[2] = s.z;
+                    s_e[0] = static_cast<float>(s.x);
+                    s_e[1] = static_cast<float>(s.y);
+                    s_e[2] = static_cast<float>(s.z);
                     tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
                     if (j < direct_end) { // partner in this block or the next: straight in

@@ -416,7 +416,7 @@ TEST_CASE("AVX-512 and scalar loops agree bit for bit on springs out of the plan
                 const double x = u(g) < 0.3 ? 9e-5 * u(g) : 0.8 * u(g);
                 const dem::Vec3 s = t + (len * std::sqrt(x / (1 - x))) * nrm;
                 for (int k = 0; k < 3; ++k)
-                    h.spring[3 * e + k] = k == 0 ? s.x : k == 1 ? s.y : s.z;
+                    h.spring[3 * e + k] = static_cast<float>(k == 0 ? s.x : k == 1 ? s.y : s.z);
                 out_of_plane += x >= 1e-4 ? 1 : 0;
                 in_plane += x < 1e-4 ? 1 : 0;
                 ++touching;
@@ -456,5 +456,5 @@ TEST_CASE("AVX-512 and scalar loops agree bit for bit on springs out of the plan
     const auto& ha = a->w.get<dem::ContactHistory>();
     const auto& hb = b->w.get<dem::ContactHistory>();
     CHECK(ha.touching == hb.touching);
-    CHECK(std::memcmp(ha.spring.data(), hb.spring.data(), ha.spring.size() * sizeof(double)) == 0);
+    CHECK(std::memcmp(ha.spring.data(), hb.spring.data(), ha.spring.size() * sizeof(float)) == 0);
 }
