@@ -31,6 +31,11 @@ struct Block {
     std::vector<std::vector<std::string>> rows; // table, first row the header
 };
 
+// A rise of the main bubble's tracer content over its K_be window beyond this fraction gets a
+// note in the report: a planar D_b flickers by a few per cent between outputs, and the content
+// with it, so smaller changes are not read as intake.
+constexpr double content_rise_note = 0.01;
+
 std::string fmt(double v, const char* f = "%.4g") {
     if (!std::isfinite(v))
         return "n/a";
@@ -462,6 +467,7 @@ ReportResult write_report(const std::string& run_dir, int track) {
         const Window w = fit_window(s, meta.window);
         const auto fit = integral_fit(s, w, meta.planar() ? 2.0 : 3.0);
         const auto loc = local_kbe(s, w);
+        const double change = content_change(s, w);
         const auto u = rise_velocity(s);
         // D_b and U_b for the correlations: means over the window, or over the whole track
         // when the window is empty (a bubble at the surface as soon as it detaches).
@@ -494,7 +500,21 @@ ReportResult write_report(const std::string& run_dir, int track) {
                         {"mean D_b over the " + avg_over + " [m]", fmt(d_b)},
                         {"mean U_b over the " + avg_over + " [m/s]", fmt(u_b)},
                         {"integral fit R^2", fmt(fit.r2)},
-                        {"d(C_b V_b)/dt over the window [mol/s]", split_text(loc)}}});
+                        {"d(C_b V_b)/dt over the window [mol/s]", split_text(loc)},
+                        {"tracer content, change over the window", std::isfinite(change)
+                                                                       ? fmt(100 * change, "%+.1f") + " %"
+                                                                       : std::string("-")}}});
+        if (change > content_rise_note)
+            doc.push_back({Block::para,
+                           "Over this window the bubble's tracer content rises by " +
+                               fmt(100 * change, "%.1f") +
+                               " %: it is still taking in tracer (merging voids, the end of the "
+                               "injection). Both K_be methods assume that the content changes by "
+                               "exchange alone, so over this window they measure the end of the "
+                               "bubble's formation, not its exchange (a low or negative integral "
+                               "K_be). Later windows are in `bubbles.csv`; the window rule is in "
+                               "bubble_analysis.toml.",
+                           "", {}});
 
         plot::Spec pd{"Bubble diameter, " + tag, "t [s]", "D_b [m]", {{"D_b", s.t, s.d_b}}, false};
         add_plot("d_b_" + fmt(thr_v), pd, "D_b(t), " + tag);

@@ -117,6 +117,12 @@ Window fit_window(const TrackSeries& s, const WindowRule& rule) {
     return w;
 }
 
+double content_change(const TrackSeries& s, const Window& w) {
+    if (w.size() < 2 || !(s.content[w.begin] > 0))
+        return nan;
+    return (s.content[w.end - 1] - s.content[w.begin]) / s.content[w.begin];
+}
+
 IntegralFit integral_fit(const TrackSeries& s, const Window& w, double exponent) {
     IntegralFit f;
     f.points = static_cast<int>(w.size());

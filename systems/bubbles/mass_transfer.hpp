@@ -84,6 +84,13 @@ struct IntegralFit {
     int points = 0;
 };
 
+// Relative change of the bubble's tracer content N_b over the window, (N_last - N_first) /
+// N_first [-]; NaN below 2 samples or for N_first <= 0. Both methods assume that N_b changes by
+// exchange alone, so that it falls: a rise means the bubble is still taking in tracer (voids that
+// merge into it, the end of the injection), and over such a window the integral K_be measures
+// the end of the bubble's formation, not its exchange (VALIDATION.md 2c: a negative K_be).
+[[nodiscard]] double content_change(const TrackSeries& s, const Window& w);
+
 // Needs at least 3 samples in the window (NaN otherwise).
 [[nodiscard]] IntegralFit integral_fit(const TrackSeries& s, const Window& w, double exponent = 2);
 

@@ -109,6 +109,28 @@ TEST_CASE("window rule: detachment to the top fraction of the bed") {
     CHECK(w.ended_by == "top");
 }
 
+TEST_CASE("content change over the window: the intake that the K_be methods assume away") {
+    // Why: a bubble still taking in tracer over its window gives a low or negative integral K_be
+    // (VALIDATION.md 2c); the report says so from this number.
+    TrackSeries s;
+    for (int i = 0; i < 6; ++i) {
+        s.t.push_back(i * 1e-3);
+        s.content.push_back(i < 3 ? 1e-6 * (1 + 0.1 * i) : 1.2e-6 * std::exp(-0.5 * (i - 2)));
+    }
+    Window w;
+    w.begin = 0;
+    w.end = 3; // 1.0 -> 1.2 (x 1e-6 mol)
+    CHECK(content_change(s, w) == doctest::Approx(0.2).epsilon(1e-12));
+    w.begin = 2;
+    w.end = 6; // 1.2 -> 1.2 exp(-1.5)
+    CHECK(content_change(s, w) == doctest::Approx(std::exp(-1.5) - 1).epsilon(1e-12));
+    w.end = 3; // one sample: no change to speak of
+    CHECK(std::isnan(content_change(s, w)));
+    s.content[2] = 0; // an empty first sample: no relative change
+    w.end = 6;
+    CHECK(std::isnan(content_change(s, w)));
+}
+
 TEST_CASE("window rule: a shrink ends the window only when it lasts shrink_samples outputs") {
     // Why: D_b of a planar field flickers between outputs; a one-output dip below 95 % of the
     // maximum must not end the window (it tripled K_be in the A knob table), a lasting one must,

@@ -117,6 +117,37 @@ TEST_CASE("report on a synthetic run directory") {
     CHECK(md.find("simulated, integral fit") != std::string::npos);
     CHECK(md.find("synthetic-bubble") != std::string::npos);
     CHECK(rep.pictures > 0);
+    // The intake note: said exactly when the main bubble's content rises by more than 1 % over
+    // its window (the report's own numbers, recomputed here from the records).
+    {
+        const int id = main_track(r.records, 0.85);
+        const TrackSeries ts = track_series(r.records, r.steps, id, 0.85);
+        const double change = content_change(ts, fit_window(ts, m.window));
+        const bool noted = md.find("it is still taking in tracer") != std::string::npos;
+        CHECK(md.find("tracer content, change over the window") != std::string::npos);
+        CHECK(noted == (change > 0.01));
+        MESSAGE("synthetic bubble: content change over the window " << change);
+        // The same run with the bubble's tracer growing instead (x e^{60 t}: C_b e^{-20 t} of the
+        // synthetic decay becomes e^{+40 t}): the note is there.
+        auto rising = r;
+        for (auto& b : rising.records) {
+            b.content *= std::exp(60 * b.time);
+            b.c_b *= std::exp(60 * b.time);
+        }
+        const fs::path dir2 = fs::temp_directory_path() / "fb_test_report_run_intake";
+        fs::remove_all(dir2);
+        write_bubble_outputs(dir2.string(), rising, m);
+        std::ofstream(dir2 / "params.toml") << "# scenario: synthetic-bubble\nrun.end_time = 0.06  # [s]\n";
+        const auto rep2 = cli::write_report(dir2.string());
+        std::ifstream in2(rep2.markdown);
+        std::stringstream ss2;
+        ss2 << in2.rdbuf();
+        const TrackSeries ts2 = track_series(rising.records, rising.steps, id, 0.85);
+        const double change2 = content_change(ts2, fit_window(ts2, m.window));
+        CHECK(change2 > 0.01);
+        CHECK(ss2.str().find("it is still taking in tracer") != std::string::npos);
+        fs::remove_all(dir2);
+    }
     // kbe.csv: the K_be table for scripts, one row per method (4 simulated with the two default
     // cloud definitions, 5 correlations) and threshold, the integral fit's K_be exactly as the
     // table's ratio column divides by.
