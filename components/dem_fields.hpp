@@ -97,7 +97,8 @@ struct Walls {
 // fixed order.
 // near_wall lists (in increasing order) the particles whose centre was within r + skin of a
 // present wall at the build, or that touched a wall: only they can touch a wall before the next
-// build (each moves less than skin/2).
+// build (each moves less than skin/2). near_walls[q] holds which walls: the wall loops test only
+// those (a particle of the 6-diameter-deep Geldart-A bed is near one wall, not six).
 struct NeighborList {
     static constexpr std::string_view name = "dem_neighbor_list";
     double skin = 0;                    // [m]
@@ -108,6 +109,7 @@ struct NeighborList {
     std::vector<std::uint32_t> rev_offset; // n + 1, crossing entries only
     std::vector<std::uint32_t> rev_pos;    // slot of a crossing entry e in partner order, or no_slot
     std::vector<std::uint32_t> near_wall;  // particles that may touch a wall
+    std::vector<std::uint8_t> near_walls;  // per near_wall entry: bit w set if it may touch wall w
     std::uint64_t generation = 0;  // builds so far in this process (aligns the contact history)
     bool valid = false;          // list matches ReferencePosition and the particle order
     bool reference_valid = false; // ReferencePosition holds the positions of a build
@@ -119,7 +121,8 @@ struct NeighborList {
     [[nodiscard]] std::size_t bytes() const noexcept {
         return (offset.capacity() + index.capacity() + rev_offset.capacity() +
                 rev_pos.capacity() + near_wall.capacity()) *
-               sizeof(std::uint32_t);
+                   sizeof(std::uint32_t) +
+               near_walls.capacity();
     }
 
     void save(std::ostream& os) const {

@@ -481,7 +481,8 @@ FB_AVX512_STAGE void accumulate_walls(const WallChunk& c, int n, const WallArray
 } // namespace
 
 FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants& law, double dt,
-                                        const std::uint32_t* near, std::size_t begin,
+                                        const std::uint32_t* near,
+                                        const std::uint8_t* near_walls, std::size_t begin,
                                         std::size_t end, ContactStats acc) {
     const WallArrays a = in; // a local copy: the stores below cannot alias its pointers
     WallChunk c;
@@ -509,7 +510,8 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
         std::uint8_t bits = a.mask[i];
         a.f0[i] = a.f1[i] = a.f2[i] = 0.0; // the scalar loop's fi, ti start at zero
         a.t0[i] = a.t1[i] = a.t2[i] = 0.0;
-        for (int wall = 0; wall < 6; ++wall) {
+        for (unsigned nw = near_walls[q]; nw != 0; nw &= nw - 1) { // increasing wall order
+            const int wall = std::countr_zero(nw);
             double delta = 0;
             if (!touches_wall(a, wall, i, ri, bits, delta))
                 continue;
@@ -552,7 +554,8 @@ ContactStats lsd_block_avx512(const BlockArrays&, const LsdConstants&, double, s
     return acc; // never called: avx512_supported() is false off x86-64
 }
 ContactStats lsd_walls_avx512(const WallArrays&, const LsdConstants&, double,
-                              const std::uint32_t*, std::size_t, std::size_t, ContactStats acc) {
+                              const std::uint32_t*, const std::uint8_t*, std::size_t, std::size_t,
+                              ContactStats acc) {
     return acc; // never called
 }
 #endif

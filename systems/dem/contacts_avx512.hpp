@@ -58,7 +58,8 @@ struct BlockArrays {
                                             std::size_t direct_end, ContactStats acc);
 
 // The particle-wall loop of WallLoop (wall_contacts.hpp) for the same law, over near-wall particles
-// near[begin, end): the scalar loop's arithmetic and sums in its order, bit-identical.
+// near[begin, end), each against the walls of its near_walls bits: the scalar loop's arithmetic
+// and sums in its order, bit-identical.
 struct WallArrays {
     const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;
     const double *dia, *mass;
@@ -93,6 +94,7 @@ struct WallArrays {
 
 [[nodiscard]] ContactStats lsd_walls_avx512(const WallArrays& a, const LsdConstants& law,
                                             double dt, const std::uint32_t* near,
-                                            std::size_t begin, std::size_t end, ContactStats acc);
+                                            const std::uint8_t* near_walls, std::size_t begin,
+                                            std::size_t end, ContactStats acc);
 
 } // namespace fb::dem::simd

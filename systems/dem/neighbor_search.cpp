@@ -182,20 +182,26 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                     nl.rev_pos[e] = fill[nl.index[e]]++;
     }
     // Particles that can reach a wall before the next build (or still hold a wall spring).
+    // A wall whose contact bit is set is kept whatever the gap: its spring must be reset by the
+    // wall loop when the contact ends.
     nl.near_wall.clear();
+    nl.near_walls.clear();
     if (walls)
         for (std::size_t i = 0; i < n; ++i) {
             const double reach = 0.5 * diameter[i] + skin;
-            bool near = wall_mask && wall_mask[i] != 0;
-            for (int w = 0; w < 6 && !near; ++w) {
+            unsigned bits = wall_mask ? wall_mask[i] : 0u;
+            for (int w = 0; w < 6; ++w) {
                 if (!walls->present[w])
                     continue;
                 const int a = w / 2;
                 const double gap = (w % 2) ? dom.hi[a] - ref(i, a) : ref(i, a) - dom.lo[a];
-                near = gap < reach;
+                if (gap < reach)
+                    bits |= 1u << w;
             }
-            if (near)
+            if (bits != 0) {
                 nl.near_wall.push_back(static_cast<std::uint32_t>(i));
+                nl.near_walls.push_back(static_cast<std::uint8_t>(bits));
+            }
         }
     ++nl.generation;
     nl.valid = true;

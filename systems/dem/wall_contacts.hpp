@@ -23,6 +23,7 @@
 #include "systems/dem/wall_geometry.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <type_traits>
 #include <vector>
 
@@ -85,6 +86,7 @@ public:
         material_ = v.template get<particle::Material>().comp(0);
         near_ = nl.near_wall.data();
         near_end_ = near_ + nl.near_wall.size();
+        near_walls_ = nl.near_walls.data();
     }
 
     // The near-wall particles among the rows [begin, end), as positions in near_wall (the list is
@@ -105,7 +107,7 @@ public:
             if (avx512_) {
                 const Law& l = laws_[0];
                 return simd::lsd_walls_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()}, dt,
-                                              near, q_begin, q_end, acc);
+                                              near, near_walls_, q_begin, q_end, acc);
             }
         }
         for (std::size_t q = q_begin; q != q_end; ++q) {
@@ -113,7 +115,8 @@ public:
             const double ri = 0.5 * a.dia[i];
             Vec3 fi{}, ti{};
             std::uint8_t bits = a.mask[i];
-            for (int wall = 0; wall < 6; ++wall) {
+            for (unsigned nw = near_walls_[q]; nw != 0; nw &= nw - 1) { // increasing wall order
+                const int wall = std::countr_zero(nw);
                 double delta = 0;
                 if (!simd::touches_wall(a, wall, i, ri, bits, delta))
                     continue;
@@ -155,6 +158,7 @@ private:
     const std::uint8_t* material_ = nullptr;
     const std::uint32_t* near_ = nullptr;
     const std::uint32_t* near_end_ = nullptr;
+    const std::uint8_t* near_walls_ = nullptr;
     std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
     std::size_t size_ = 0;
 };
