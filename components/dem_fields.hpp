@@ -154,7 +154,7 @@ struct NeighborList {
 // The spring is stored in single precision: the kernels compute in double and round the new
 // spring to float once per step when they store it. It is the largest stream of the contact
 // loop (read for every list entry, written for every touching one), and half the bytes made the
-// settled B bed's step 1.03 (1 thread) and 1.05 (2 threads) times faster (bench/README.md,
+// settled B bed's step 1.04 times faster on 1 and on 2 threads (bench/README.md,
 // "Which choices bought what"). The rounding is 6e-8 of the spring per step, unbiased; a spring
 // of a settled contact (~1e-9 m) changes by ~1e-12 m per step, far above it. Checkpoints keep
 // the doubles of before, so either layout reads the other's.

@@ -40,7 +40,7 @@ namespace {
 // full-width store of a compressed vector never runs past the end.
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
-constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~2 KB of springs
+constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~1 KB of springs
 constexpr std::size_t wall_ahead = 16;       // the wall loop's, in near-wall particles
 
 struct Chunk {
@@ -302,7 +302,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
             accumulate(c, cnt, a, direct_end, row);
             cnt = 0;
         }
-        // The springs are the largest stream of the loop (24 B per list entry, read and written
+        // The springs are the largest stream of the loop (12 B per list entry, read and written
         // each step): ask for those ahead_entries on while this group is worked on.
         if (e + ahead_entries + lanes <= e_last) {
             const char* sp =
