@@ -75,6 +75,19 @@ FirstStep first_step(Rig& r, std::size_t n) {
     r.step();
     return s;
 }
+
+// A jittered lattice in shuffled particle order (so that neighbours in space are far apart in
+// index and pairs cross the contact blocks), built, with its first step run.
+FirstStep shuffled_lattice_first_step(Rig& r, std::array<std::size_t, 3> cells, double d,
+                                      double pitch, std::uint64_t seed) {
+    const std::size_t n = cells[0] * cells[1] * cells[2];
+    std::vector<std::size_t> order(n);
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::shuffle(order.begin(), order.end(), std::mt19937_64(seed));
+    jittered_lattice(r, cells, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
+    r.build();
+    return first_step(r, n);
+}
 } // namespace
 
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
@@ -246,12 +259,7 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     dom.hi = {0.05, 0.05, 0.05};
     Rig r(geldart_b_material(), n, dt, {false, false, false, false, false, false}, {0, 0, 0}, dom,
           1e-4);
-    std::vector<std::size_t> order(n);
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::shuffle(order.begin(), order.end(), std::mt19937_64(11));
-    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
-    r.build();
-    const FirstStep seen = first_step(r, n);
+    const FirstStep seen = shuffled_lattice_first_step(r, {nx, ny, nz}, d, pitch, 11);
     const auto& nl = r.w.get<dem::NeighborList>();
     REQUIRE(nl.block == 2048);
     std::size_t own = 0, next = 0; // pairs within a block, and into the next one
@@ -315,12 +323,7 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
     dom.hi = {double(nx - 1) * pitch + 0.5 * d - press, double(ny - 1) * pitch + 0.5 * d - press,
               double(nz - 1) * pitch + 0.5 * d - press};
     Rig r(geldart_b_material(), n, dt, {true, true, true, true, true, true}, {0, 0, 0}, dom, 1e-4);
-    std::vector<std::size_t> order(n);
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::shuffle(order.begin(), order.end(), std::mt19937_64(5));
-    jittered_lattice(r, {nx, ny, nz}, d, pitch, {3, 1e-6, 0.02, 50, 0.02}, &order);
-    r.build();
-    const FirstStep seen = first_step(r, n);
+    const FirstStep seen = shuffled_lattice_first_step(r, {nx, ny, nz}, d, pitch, 5);
     const auto& nl = r.w.get<dem::NeighborList>();
     REQUIRE(nl.block == 2048);
     const contact::LinearSpringDashpot law(geldart_b_material());
