@@ -182,18 +182,21 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
                                                 sim->time(), partial.string()));
         const BedStats b = bed_stats(sim->world());
         spdlog::info("prepare: bed of {} particles after {:.4f} s of settling: height {:.5f} m, porosity "
-                     "{:.4f}, kinetic energy per particle {:.3e} J",
+                     "{:.4f}, kinetic energy per particle {:.3e} J (translation {:.3e} J)",
                      sim->world().particles().size(), sim->time(), b.height, b.porosity,
-                     b.ke_per_particle);
+                     b.ke_per_particle, b.ke_translation);
         // The settling ends at rest or at prepare.max_time; say which, since a bed still moving
         // (its top still falling: a higher porosity than its core) is what the next stage gets.
         const double ke_rest = rest_kinetic_energy(p.real("prepare.ke_ratio"), c.density,
                                                    c.d_mean, p.real("gravity"));
-        if (!(b.ke_per_particle < ke_rest))
+        if (!(b.ke_rest_measure < ke_rest))
             spdlog::warn("prepare: the bed is not at rest at prepare.max_time = {} s (kinetic "
-                         "energy per particle {:.3e} J, at rest below {:.3e} J = prepare.ke_ratio "
-                         "x m g d): it is used as it is; raise prepare.max_time for a bed at rest",
-                         p.real("prepare.max_time"), b.ke_per_particle, ke_rest);
+                         "energy per particle {:.3e} J{}, at rest below {:.3e} J = "
+                         "prepare.ke_ratio x m g d): it is used as it is; raise "
+                         "prepare.max_time for a bed at rest",
+                         p.real("prepare.max_time"), b.ke_rest_measure,
+                         friction_acts(sim->world()) ? "" : " of translation (settled without friction)",
+                         ke_rest);
         if (!file.empty()) {
             fs::create_directories(file.parent_path());
             sim->write_checkpoint(file.string());

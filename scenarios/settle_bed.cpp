@@ -123,23 +123,44 @@ std::vector<ParamSpec> settle_bed_params() {
     return p;
 }
 
-double mean_kinetic_energy(World& w) {
+} // namespace
+
+KineticEnergy mean_kinetic_energy(World& w) {
     using namespace particle;
     auto& s = w.particles();
     const std::size_t n = s.size();
     if (n == 0)
-        return 0;
+        return {};
     auto u = s.cspan<Velocity>();
     auto om = s.cspan<AngularVelocity>();
     auto m = s.cspan<Mass>();
     auto ii = s.cspan<InvInertia>();
-    const double e = deterministic_sum<double>(n, [&](std::size_t i) {
-        const double v2 = u(i, 0) * u(i, 0) + u(i, 1) * u(i, 1) + u(i, 2) * u(i, 2);
-        const double w2 = om(i, 0) * om(i, 0) + om(i, 1) * om(i, 1) + om(i, 2) * om(i, 2);
-        return 0.5 * m[i] * v2 + 0.5 * w2 / ii[i];
+    const double et = deterministic_sum<double>(n, [&](std::size_t i) {
+        return 0.5 * m[i] * (u(i, 0) * u(i, 0) + u(i, 1) * u(i, 1) + u(i, 2) * u(i, 2));
     });
-    return e / double(n);
+    const double er = deterministic_sum<double>(n, [&](std::size_t i) {
+        return 0.5 * (om(i, 0) * om(i, 0) + om(i, 1) * om(i, 1) + om(i, 2) * om(i, 2)) / ii[i];
+    });
+    return {et / double(n), er / double(n)};
 }
+
+bool friction_acts(World& w) {
+    bool friction = false;
+    if (w.has<dem::MaterialTable>()) {
+        const auto& t = w.get<dem::MaterialTable>();
+        for (const auto& m : t.pair)
+            friction = friction || m.mu_f > 0;
+        for (const auto& m : t.wall)
+            friction = friction || m.mu_f > 0;
+    }
+    return friction;
+}
+
+double rest_measure(World& w, const KineticEnergy& e) {
+    return friction_acts(w) ? e.translation + e.rotation : e.translation;
+}
+
+namespace {
 
 std::size_t bytes_per_particle(World& w) {
     std::size_t b = 0;
@@ -311,16 +332,22 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
     sim->add_sync_hook([s, ke_rest, check_every, min_steps](World& wd, std::int64_t step) {
         if (step < min_steps || step % check_every != 0)
             return;
-        const double ke = mean_kinetic_energy(wd);
+        const double ke = rest_measure(wd, mean_kinetic_energy(wd));
         if (ke < ke_rest) {
             spdlog::info("settle-bed: at rest at t = {:.4f} s (kinetic energy per particle {:.3e} J "
-                         "< {:.3e} J)",
-                         s->time(), ke, ke_rest);
+                         "< {:.3e} J{})",
+                         s->time(), ke, ke_rest,
+                         friction_acts(wd)
+                             ? ""
+                             : "; translation only: without friction a spin moves nothing");
             s->request_stop();
         }
     });
 
-    sim->add_probe({"ke_per_particle [J]", [](World& wd) { return mean_kinetic_energy(wd); }});
+    sim->add_probe({"ke_per_particle [J]", [](World& wd) {
+                        const KineticEnergy e = mean_kinetic_energy(wd);
+                        return e.translation + e.rotation;
+                    }});
     sim->add_probe({"max_overlap_ratio_step [-]", [](World& wd) {
                         return std::max(wd.get<dem::ParticleContactStats>().max_overlap_ratio,
                                         wd.get<dem::WallContactStats>().max_overlap_ratio);
@@ -336,6 +363,9 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
                     [](World& wd) { return double(wd.get<dem::NeighborList>().rebuilds); }});
     sim->add_probe({"bed_height [m]", [](World& wd) { return bed_stats(wd).height; }});
     sim->add_probe({"porosity [-]", [](World& wd) { return bed_stats(wd).porosity; }});
+    sim->add_probe({"ke_translation [J]",
+                    [](World& wd) { return mean_kinetic_energy(wd).translation; }});
+    sim->add_probe({"ke_rotation [J]", [](World& wd) { return mean_kinetic_energy(wd).rotation; }});
 
     sim->add_finish_hook([t_c](Simulation& sm, const std::string& out_dir) {
         World& wd = sm.world();
@@ -353,7 +383,9 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
         f << "time_s " << sm.time() << "\nparticles " << wd.particles().size()
           << "\nbed_height_m " << b.height << "\nporosity " << b.porosity
           << "\ncore_porosity " << b.core_porosity << "\nke_per_particle_J "
-          << b.ke_per_particle << "\nmax_overlap_ratio " << ovl << "\nneighbor_rebuilds "
+          << b.ke_per_particle << "\nke_translation_J " << b.ke_translation
+          << "\nke_rotation_J " << b.ke_rotation << "\nke_rest_measure_J " << b.ke_rest_measure
+          << "\nmax_overlap_ratio " << ovl << "\nneighbor_rebuilds "
           << nl.rebuilds << "\ncollision_time_s " << t_c << '\n';
     });
 
@@ -410,7 +442,11 @@ BedStats bed_stats(World& w) {
             v_core += std::numbers::pi / 6 * d[i] * d[i] * d[i];
     const double vol_core = (xh - xl) * D * (zh - zl);
     b.core_porosity = vol_core > 0 ? 1 - v_core / vol_core : 1;
-    b.ke_per_particle = mean_kinetic_energy(w);
+    const KineticEnergy e = mean_kinetic_energy(w);
+    b.ke_translation = e.translation;
+    b.ke_rotation = e.rotation;
+    b.ke_per_particle = e.translation + e.rotation;
+    b.ke_rest_measure = rest_measure(w, e);
     return b;
 }
 

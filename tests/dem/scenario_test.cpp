@@ -55,6 +55,35 @@ TEST_CASE("the rest criterion stops the run at the first check once met") {
     CHECK(sim->step_index() == 1000);
 }
 
+// Why: without friction no contact exerts a torque, so a particle keeps its placement spin for
+// ever and that spin moves nothing; the rest criterion must not wait for it (a frictionless
+// Geldart-A pour kept 1.6e-14 J of spin per particle, 2e4 x its threshold, and never came to
+// rest). With friction the spin can still become motion, and counts. At 1 ms of free fall the
+// translation is 0.5 v^2 / (g d) = 0.0098 m g d and a spin of up to 1000 rad/s per axis
+// 0.05 d <w^2> / g = 2.5 m g d, against a threshold of 0.1 m g d.
+TEST_CASE("a spin counts towards rest only where friction can turn it into motion") {
+    for (const bool friction : {false, true}) {
+        CAPTURE(friction);
+        auto sim = build({friction ? "geldart_b.mu_f=0.1" : "geldart_b.mu_f=0", "bed.speed=0",
+                          "bed.spin=1000", "settle.ke_ratio=0.1", "settle.min_time=0.001",
+                          "settle.check_interval=0.001", "run.end_time=0.002"});
+        RunOptions o;
+        o.quiet = true;
+        CHECK(sim->run(o) == RunStatus::finished);
+        const BedStats b = bed_stats(sim->world());
+        const double mgd = 2525 * std::numbers::pi / 6 * 1.25e-10 * 9.81 * 5e-4; // d_mean 0.5 mm
+        CHECK(b.ke_rotation > 0.5 * mgd);
+        CHECK(b.ke_per_particle == b.ke_translation + b.ke_rotation);
+        if (friction) {
+            CHECK(sim->step_index() == 2000); // never at rest: the spins count
+            CHECK(b.ke_rest_measure == b.ke_per_particle);
+        } else {
+            CHECK(sim->step_index() == 1000); // at rest at the first check
+            CHECK(b.ke_rest_measure == b.ke_translation);
+        }
+    }
+}
+
 // Why: settle-bed has no gas and no outlet, so its box is closed. A pour that fills a short box,
 // started at 0.5 m/s (its top layer reaches the lid within 1 ms), keeps every particle inside
 // and ends as a bed, where an open top lost the fastest ones (a PhysicsError from the guard).
