@@ -15,6 +15,18 @@
 // The force and torque producers are template arguments: a scene sums exactly the producers it
 // composes (ForceSum<particle::ContactForce, particle::DragForce>, ...). Spheres need no
 // orientation, so only angular velocity is integrated.
+//
+// Inside a sub-cycle (the particle steps of a gas step) the closing half kick of sub-step k and
+// the opening half kick of sub-step k+1 use the same accelerations a^{n+1} (nothing changes the
+// accumulators between them), so VerletKick leaves its half to the next VerletKickDrift, which
+// applies both halves and the drift in one pass over the particles: v += (dt/2) a; v += (dt/2) a;
+// x += dt v, the two additions in the order they had as two systems, so every bit is the same.
+// Only the last sub-step's VerletKick kicks, so the velocities are v^{n+1} wherever the
+// sub-cycle ends (outputs, checkpoints, sync hooks). Between the sub-steps the particle
+// velocities are v^{n+1/2}: a system placed after VerletKick inside the sub-cycle sees those (the
+// guards do: they check finiteness and the box, which a deferred kick moves by one sub-step).
+// This saves one pass over the force accumulators and the velocities per sub-step (two of the
+// ~20 % the two kicks took of a coupled step). The pair must sit in the same schedule.
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
 #include "engine/access.hpp"
@@ -23,6 +35,7 @@
 #include "engine/view.hpp"
 
 #include <array>
+#include <utility>
 
 namespace fb {
 
@@ -51,42 +64,46 @@ public:
 
     template <class V>
     void run(const StepContext& ctx, V& v) {
-        kick<V, Fs...>(v, ctx.dt);
+        // Sub-step k > 0 of a sub-cycle: the previous sub-step's closing half kick is still due.
+        const int halves = ctx.substep > 0 ? 2 : 1;
         auto x = v.template get<particle::Position>();
-        auto u = v.template get<particle::Velocity>();
         const double dt = ctx.dt;
+        Kick<V, Fs...> kk(v, dt);
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
+            kk(b, e, halves);
             for (int k = 0; k < 3; ++k) {
                 double* xk = x.comp(k);
-                const double* uk = u.comp(k);
+                const double* uk = kk.u.comp(k);
                 for (std::size_t i = b; i < e; ++i)
                     xk[i] += dt * uk[i];
             }
         });
     }
 
+    // The half kick v += (dt/2) a, w += (dt/2) T / I over [b, e), applied `halves` times.
     template <class V, class... Gs>
-    static void kick(V& v, double dt) {
-        auto u = v.template get<particle::Velocity>();
-        auto w = v.template get<particle::AngularVelocity>();
-        auto inv_m = v.template get<particle::InvMass>();
-        auto inv_i = v.template get<particle::InvInertia>();
-        const auto g = v.template get<Gravity>().g;
-        const double h = 0.5 * dt;
-        // The accumulator spans are fetched once, not per element (a lookup per element made the
-        // kick cost as much as a contact loop); the sum keeps the order 0 + F_1 + F_2 + ...
-        const std::array<FieldSpan<const double, 3>, sizeof...(Gs)> fs{
-            FieldSpan<const double, 3>(v.template get<Gs>())...};
-        const std::array<FieldSpan<const double, 3>, sizeof...(Ts)> ts{
-            FieldSpan<const double, 3>(v.template get<Ts>())...};
-        parallel_for_blocks(u.size(), [&](std::size_t b, std::size_t e) {
+    struct Kick {
+        Kick(V& v, double dt)
+            : u(v.template get<particle::Velocity>()), w(v.template get<particle::AngularVelocity>()),
+              inv_m(v.template get<particle::InvMass>()), inv_i(v.template get<particle::InvInertia>()),
+              g(v.template get<Gravity>().g), h(0.5 * dt),
+              // The accumulator spans are fetched once, not per element (a lookup per element
+              // made the kick cost as much as a contact loop); the sum keeps the order
+              // 0 + F_1 + F_2 + ...
+              fs{FieldSpan<const double, 3>(v.template get<Gs>())...},
+              ts{FieldSpan<const double, 3>(v.template get<Ts>())...} {}
+
+        void operator()(std::size_t b, std::size_t e, int halves) const {
             for (int k = 0; k < 3; ++k) {
                 double* uk = u.comp(k);
                 for (std::size_t i = b; i < e; ++i) {
                     double s = 0.0;
                     for (const auto& fj : fs)
                         s += fj(i, k);
-                    uk[i] += h * (s * inv_m[i] + g[k]);
+                    const double a = h * (s * inv_m[i] + g[k]);
+                    uk[i] += a;
+                    if (halves == 2)
+                        uk[i] += a;
                 }
                 if constexpr (sizeof...(Ts) > 0) {
                     double* wk = w.comp(k);
@@ -94,11 +111,29 @@ public:
                         double s = 0.0;
                         for (const auto& tj : ts)
                             s += tj(i, k);
-                        wk[i] += h * s * inv_i[i];
+                        const double a = h * s * inv_i[i];
+                        wk[i] += a;
+                        if (halves == 2)
+                            wk[i] += a;
                     }
                 }
             }
-        });
+        }
+
+        decltype(std::declval<V&>().template get<particle::Velocity>()) u;
+        decltype(std::declval<V&>().template get<particle::AngularVelocity>()) w;
+        decltype(std::declval<V&>().template get<particle::InvMass>()) inv_m;
+        decltype(std::declval<V&>().template get<particle::InvInertia>()) inv_i;
+        std::array<double, 3> g;
+        double h;
+        std::array<FieldSpan<const double, 3>, sizeof...(Gs)> fs;
+        std::array<FieldSpan<const double, 3>, sizeof...(Ts)> ts;
+    };
+
+    template <class V, class... Gs>
+    static void kick(V& v, double dt) {
+        Kick<V, Gs...> kk(v, dt);
+        parallel_for_blocks(kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
     }
 };
 
@@ -114,6 +149,9 @@ public:
 
     template <class V>
     void run(const StepContext& ctx, V& v) {
+        // Not the last sub-step of a sub-cycle: the next VerletKickDrift applies this half.
+        if (ctx.substep + 1 < ctx.substeps)
+            return;
         VerletKickDrift<ForceSum<Fs...>, TorqueSum<Ts...>>::template kick<V, Fs...>(v, ctx.dt);
     }
 };
