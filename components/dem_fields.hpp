@@ -115,6 +115,12 @@ struct NeighborList {
     bool reference_valid = false; // ReferencePosition holds the positions of a build
     std::int64_t rebuilds = 0;   // builds triggered by displacement (statistics)
     std::int64_t resorts = 0;    // builds after a reorder or restart (same reference)
+    // A bound on every particle's displacement since the reference: the sum over the steps
+    // since of dt max_i |v_i| (the drift velocities), kept by NeighborSearch while it saw every
+    // step since the build (bound_step: the last step it added). Not saved: a load or a step
+    // it did not see leaves it unknown, and the exact displacement decides.
+    double drift_bound = 0;        // [m]
+    std::int64_t bound_step = -2;  // -2: unknown
 
     [[nodiscard]] std::size_t pairs() const noexcept { return index.size(); }
 
@@ -139,6 +145,7 @@ struct NeighborList {
         is.read(reinterpret_cast<char*>(&resorts), sizeof resorts);
         reference_valid = r != 0;
         valid = false; // the list itself is derived: rebuilt from ReferencePosition
+        bound_step = -2;
     }
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 // Resources every scene has: the box, gravity and the clock of the particle integrator.
 #include <array>
+#include <cstdint>
 #include <string_view>
 
 namespace fb {
@@ -15,6 +16,16 @@ struct Domain {
 struct Gravity {
     static constexpr std::string_view name = "gravity";
     std::array<double, 3> g{0, 0, -9.81}; // [m/s^2]
+};
+
+// The last drift of the particle integrator (VerletKickDrift): its step (StepContext::step) and
+// the farthest any particle moved in it, dt max_i |v_i| [m] (NaN if a velocity was NaN). The
+// neighbour search sums these into a bound on the displacement since its last build, so that it
+// reads the positions only when the bound nears half the skin.
+struct LastDrift {
+    static constexpr std::string_view name = "last_drift";
+    std::int64_t step = -2; // -2: none yet
+    double distance = 0;    // [m]
 };
 
 } // namespace fb

@@ -471,7 +471,7 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     w.add_fields<Id, Position, Velocity, AngularVelocity, Diameter, Mass, InvMass, InvInertia>();
     auto& dom = w.emplace<Domain>();
     dom.hi = {g.n[0] * g.h[0], g.n[1] * g.h[1], g.n[2] * g.h[2]};
-    w.emplace<Gravity>().g = {0, 0, -p.real("gravity")};
+    install_integrator(w, {0, 0, -p.real("gravity")});
     dem::ContactMaterial mat;
     mat.k_n = c.k_n * p.real("dem.stiffness_scale");
     mat.k_t = c.k_t * p.real("dem.stiffness_scale");

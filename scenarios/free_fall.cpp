@@ -47,7 +47,7 @@ std::unique_ptr<Simulation> build_free_fall(const ParamSet& p) {
     w.add_fields<Id, Position, Velocity, AngularVelocity, Diameter, Mass, InvMass, InvInertia>();
     auto& dom = w.emplace<Domain>();
     dom.hi = {p.real("box.width"), p.real("box.depth"), p.real("box.height")};
-    w.emplace<Gravity>().g = {0, 0, -p.real("gravity")};
+    install_integrator(w, {0, 0, -p.real("gravity")});
 
     const auto n = static_cast<std::size_t>(p.integer("particles.count"));
     const double d = p.real("particles.diameter");

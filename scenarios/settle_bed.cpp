@@ -223,7 +223,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
         dom.lo = imported.lo;
         dom.hi = imported.hi;
     }
-    w.emplace<Gravity>().g = {0, 0, -p.real("gravity")};
+    install_integrator(w, {0, 0, -p.real("gravity")});
 
     BedSpec bed;
     bed.d_mean = p.real(k + "d_mean");

@@ -64,10 +64,12 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
 [[nodiscard]] double max_displacement2(FieldSpan<const double, 3> x,
                                        FieldSpan<const double, 3> ref);
 
+
 class NeighborSearch {
 public:
     static constexpr std::string_view name = "dem_neighbor_search";
-    using reads = Reads<particle::Position, particle::Diameter, Domain, Walls, WallContactMask>;
+    using reads = Reads<particle::Position, particle::Diameter, Domain, Walls, WallContactMask,
+                        LastDrift>;
     using writes = Writes<NeighborList, ReferencePosition>;
 
     template <class V>
@@ -81,8 +83,30 @@ public:
         const double half = 0.5 * nl.skin;
         // Only the displacement decides a new reference: a restart or a reorder (list invalid)
         // rebuilds from the same reference, so it changes nothing the run computes.
-        const double m2 = nl.reference_valid ? max_displacement2(x, cref) : 0.0;
+        //
+        // The exact displacement (a parallel pass over x and the reference) is needed only
+        // once the bound on it can reach half the skin. The bound adds the distance of this
+        // step's drift, dt max|v| (LastDrift, from VerletKickDrift, which runs before this
+        // system): |x - ref| <= sum of dt |v_i| over the steps. It holds while this system
+        // saw every step since it was set (consecutive steps) and each had its drift; any gap
+        // (a restart, a step it did not see, a step without a drift) makes it unknown. Each exact check resets it
+        // to the exact displacement, a build to zero. Below half the skin (the factor 0.999
+        // leaves the rounding of x += dt v, ~1e-16 |x| per step, and of the root out of reach)
+        // the exact check would say "not moved" too, so every rebuild happens at the same step
+        // as with the exact check alone. A settled or incipient bed moves ~1e-9 m per step
+        // against a half skin of ~5e-5 m: the exact check runs rarely, and this system is
+        // then a few comparisons. A NaN or infinite speed fails the bound: exact check.
+        bool near = true;
+        const auto& drift = v.template get<LastDrift>();
+        if (nl.reference_valid && nl.bound_step == ctx.step - 1 && drift.step == ctx.step) {
+            nl.drift_bound += drift.distance;
+            near = !(nl.drift_bound < 0.999 * half);
+        }
+        const double m2 = nl.reference_valid && near ? max_displacement2(x, cref) : 0.0;
         const bool moved = !nl.reference_valid || !(m2 <= half * half); // NaN: rebuild, refuse
+        if (near && !moved)
+            nl.drift_bound = std::sqrt(m2);
+        nl.bound_step = ctx.step;
         if (moved)
             refuse_non_finite(ctx, x);
         const auto& walls = v.template get<Walls>();
@@ -91,6 +115,7 @@ public:
             for (int k = 0; k < 3; ++k)
                 std::copy(x.comp(k), x.comp(k) + n, ref.comp(k));
             nl.reference_valid = true;
+            nl.drift_bound = 0;
             build_neighbor_list(nl, cref, d, v.template get<Domain>(), &walls, mask);
             ++nl.rebuilds;
         } else if (!nl.valid || nl.offset.size() != n + 1) {

@@ -33,11 +33,23 @@
 #include "engine/parallel.hpp"
 #include "engine/step_context.hpp"
 #include "engine/view.hpp"
+#include "engine/world.hpp"
+
+#include <tbb/enumerable_thread_specific.h>
 
 #include <array>
+#include <cmath>
+#include <limits>
 #include <utility>
 
 namespace fb {
+
+// The resources the integrator needs beside the particle fields: gravity [m/s^2] and the record of
+// its last drift.
+inline void install_integrator(World& w, const std::array<double, 3>& g) {
+    w.emplace<Gravity>().g = g;
+    w.emplace<LastDrift>();
+}
 
 template <FieldTag... Fs>
 struct ForceSum {};
@@ -60,7 +72,7 @@ class VerletKickDrift<ForceSum<Fs...>, TorqueSum<Ts...>> {
 public:
     static constexpr std::string_view name = "verlet_kick_drift";
     using reads = Reads<particle::InvMass, particle::InvInertia, Gravity, Fs..., Ts...>;
-    using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity>;
+    using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity, LastDrift>;
 
     template <class V>
     void run(const StepContext& ctx, V& v) {
@@ -69,6 +81,9 @@ public:
         auto x = v.template get<particle::Position>();
         const double dt = ctx.dt;
         Kick<V, Fs...> kk(v, dt);
+        // The largest |v|^2 of the drift, per thread (a maximum: any order gives the same;
+        // NaN sticks, as in dem::max_displacement2).
+        tbb::enumerable_thread_specific<double> vmax2(0.0);
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
             kk(b, e, halves);
             for (int k = 0; k < 3; ++k) {
@@ -77,7 +92,36 @@ public:
                 for (std::size_t i = b; i < e; ++i)
                     xk[i] += dt * uk[i];
             }
+            // Four independent maxima (q > m ? q : m is one MAXPD, and four chains do not wait
+            // on each other); a NaN is kept aside, since MAXPD drops it.
+            const double *u0 = kk.u.comp(0), *u1 = kk.u.comp(1), *u2 = kk.u.comp(2);
+            double m4[4] = {0, 0, 0, 0};
+            bool nan = false;
+            std::size_t i = b;
+            for (; i + 4 <= e; i += 4)
+                for (std::size_t l = 0; l < 4; ++l) {
+                    const double q = u0[i + l] * u0[i + l] + u1[i + l] * u1[i + l] +
+                                     u2[i + l] * u2[i + l];
+                    m4[l] = q > m4[l] ? q : m4[l];
+                    nan = nan || q != q;
+                }
+            for (; i < e; ++i) {
+                const double q = u0[i] * u0[i] + u1[i] * u1[i] + u2[i] * u2[i];
+                m4[0] = q > m4[0] ? q : m4[0];
+                nan = nan || q != q;
+            }
+            double& m = vmax2.local();
+            for (const double q : m4)
+                m = q > m ? q : m;
+            if (nan)
+                m = std::numeric_limits<double>::quiet_NaN();
         });
+        double m = 0.0;
+        for (const double q : vmax2)
+            m = (q > m || q != q) ? q : m; // NaN sticks: once m is NaN, q > m is false
+        auto& last = v.template get<LastDrift>();
+        last.step = ctx.step;
+        last.distance = dt * std::sqrt(m);
     }
 
     // The half kick v += (dt/2) a, w += (dt/2) T / I over [b, e), applied `halves` times.

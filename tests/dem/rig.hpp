@@ -35,7 +35,7 @@ struct Rig {
         using namespace particle;
         w.add_fields<Id, Position, Velocity, AngularVelocity, Diameter, Mass, InvMass, InvInertia>();
         w.emplace<Domain>(dom);
-        w.emplace<Gravity>().g = g;
+        install_integrator(w, g);
         dem::DemSetup s;
         s.materials = dem::MaterialTable::single(m);
         s.walls.present = walls;

@@ -142,6 +142,34 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
 
 // Why: the tangential spring must follow its contact when the particle arrays are reordered, and
 // change sign when the pair changes owner (the smaller index, seen from the other side).
+// Why: the neighbour search reads the positions only when its bound on the displacement (the
+// sum of the drifts' dt max|v|, LastDrift) nears half the skin; the rebuilds must still come at
+// exactly the steps where the displacement passes skin/2. Three free spheres at 0.9, 0.3 and
+// 0 m/s, dt 1e-6 s, skin 1e-4 m: the fast one moves 9e-7 m a step, so after the first build
+// (step 0, after its drift) the list is rebuilt when k x 9e-7 > 5e-5 m, k = 56 steps later:
+// steps 0, 56, 112, 168 in 200. In between, the bound is the sum of the drifts.
+TEST_CASE("the list is rebuilt exactly when the displacement passes half the skin") {
+    test::Rig r(test::geldart_b_material(), 3, 1e-6, {true, true, true, true, true, true},
+                {0, 0, 0}, Domain{{0, 0, 0}, {0.02, 0.02, 0.02}}, 1e-4);
+    r.set(0, {0.005, 0.005, 0.01}, {0.9, 0, 0}, 5e-4, 2525);
+    r.set(1, {0.01, 0.01, 0.01}, {0, 0.3, 0}, 5e-4, 2525);
+    r.set(2, {0.015, 0.015, 0.01}, {0, 0, 0}, 5e-4, 2525);
+    r.build();
+    const auto& nl = r.w.get<dem::NeighborList>();
+    std::vector<int> at;
+    std::int64_t seen = 0;
+    for (int k = 0; k < 200; ++k) {
+        r.step();
+        if (nl.rebuilds != seen) {
+            at.push_back(k);
+            seen = nl.rebuilds;
+        }
+        if (k == 10)
+            CHECK(nl.drift_bound == doctest::Approx(10 * 9e-7).epsilon(1e-9));
+    }
+    CHECK(at == std::vector<int>{0, 56, 112, 168});
+}
+
 TEST_CASE("contact history survives a permutation of the particles") {
     dem::ContactHistory h;
     // Pairs (0, 2) spring 1 and (1, 2) spring 2, both touching; (0, 1) listed but not touching.

@@ -46,7 +46,7 @@ std::unique_ptr<World> oscillators() {
     w->add_fields<particle::Position, particle::Velocity, particle::AngularVelocity,
                   particle::InvMass, particle::InvInertia, particle::ContactForce,
                   particle::ContactTorque>();
-    w->emplace<Gravity>();
+    install_integrator(*w, {0, 0, -9.81});
     w->particles().resize(5);
     auto x = w->span<particle::Position>();
     auto v = w->span<particle::Velocity>();

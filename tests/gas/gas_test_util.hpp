@@ -10,6 +10,7 @@
 #include "engine/world.hpp"
 #include "systems/coupling/coupling.hpp"
 #include "systems/gas/gas_step.hpp"
+#include "systems/integration/velocity_verlet.hpp"
 
 #include <memory>
 
@@ -46,7 +47,7 @@ inline gas::BoundaryPatch outlet(const Grid& g, gas::BoundaryFace f, double pres
 inline std::unique_ptr<World> gas_world(const Grid& g, double mu = mu_n2,
                                         std::array<double, 3> gravity = {0, 0, 0}) {
     auto w = std::make_unique<World>();
-    w->emplace<Gravity>().g = gravity;
+    install_integrator(*w, gravity);
     gas::setup_gas(*w, g, p_atm, m_n2, mu);
     coupling::setup_coupling(*w);
     return w;

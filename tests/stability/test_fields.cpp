@@ -51,7 +51,7 @@ Grid make_grid(std::array<int, 3> n, std::array<double, 3> h) {
 // A gas world with the coupling fields and particle columns for frozen particles.
 std::unique_ptr<World> gas_world(const Grid& g) {
     auto w = std::make_unique<World>();
-    w->emplace<Gravity>().g = {0, 0, -9.81};
+    install_integrator(*w, {0, 0, -9.81});
     w->emplace<Domain>().hi = {g.n[0] * g.h[0], g.n[1] * g.h[1], g.n[2] * g.h[2]};
     gas::setup_gas(*w, g, p_atm, m_n2, mu_n2);
     coupling::setup_coupling(*w);
@@ -476,7 +476,7 @@ struct Pair {
         using namespace particle;
         w.add_fields<Id, Position, Velocity, AngularVelocity, Diameter, Mass, InvMass, InvInertia>();
         w.emplace<Domain>().hi = {4e-3, 4e-3, 4e-3};
-        w.emplace<Gravity>().g = {0, 0, 0};
+        install_integrator(w, {0, 0, 0});
         dem::DemSetup s;
         s.materials = dem::MaterialTable::single(m);
         s.walls.present = {true, true, true, true, true, true};
