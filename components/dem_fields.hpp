@@ -115,10 +115,10 @@ struct NeighborList {
     bool reference_valid = false; // ReferencePosition holds the positions of a build
     std::int64_t rebuilds = 0;   // builds triggered by displacement (statistics)
     std::int64_t resorts = 0;    // builds after a reorder or restart (same reference)
-    // A bound on every particle's displacement since the reference: the sum over the steps
-    // since of dt max_i |v_i| (the drift velocities), kept by NeighborSearch while it saw every
-    // step since the build (bound_step: the last step it added). Not saved: a load or a step
-    // it did not see leaves it unknown, and the exact displacement decides.
+    // A bound on every particle's displacement since the reference: the exact displacement
+    // when it was last computed (zero at a build), plus dt max_i |v_i| of each drift since,
+    // kept by NeighborSearch while it sees every step (bound_step: the last one). Not saved: a
+    // load or a step it did not see leaves it unknown, and the exact displacement decides.
     double drift_bound = 0;        // [m]
     std::int64_t bound_step = -2;  // -2: unknown
 
