@@ -91,10 +91,9 @@ public:
         // saw every step since it was set (consecutive steps) and each had its drift; any gap
         // (a restart, a step it did not see, a step without a drift) makes it unknown. Each
         // exact check resets it to the exact displacement, a build to zero. Below half the
-        // skin (the factor 0.999
-        // leaves the rounding of x += dt v, ~1e-16 |x| per step, and of the root out of reach)
-        // the exact check would say "not moved" too, so every rebuild happens at the same step
-        // as with the exact check alone. A settled or incipient bed moves ~1e-9 m per step
+        // skin (the factor 0.999 leaves the rounding of x += dt v, ~1e-16 |x| per step, and of
+        // the root out of reach) the exact check would say "not moved" too, so every rebuild
+        // happens at the same step as with the exact check alone. A settled or incipient bed moves ~1e-9 m per step
         // against a half skin of ~5e-5 m: the exact check runs rarely, and this system is
         // then a few comparisons. A NaN or infinite speed fails the bound: exact check.
         bool near = true;
