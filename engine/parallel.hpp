@@ -24,6 +24,13 @@ void parallel_for_blocks(std::size_t n, Fn&& fn, std::size_t grain = default_gra
                       [&](const tbb::blocked_range<std::size_t>& r) { fn(r.begin(), r.end()); });
 }
 
+// max(m, q) that keeps a NaN: once either is NaN the result is (q > m is false for a NaN m, so
+// the NaN stays). For the largest-of reductions (displacements, speeds) whose NaN must reach the
+// check that stops the run; any order of the operands gives the same value.
+[[nodiscard]] inline double max_keeping_nan(double m, double q) noexcept {
+    return (q > m || q != q) ? q : m;
+}
+
 // Sum of fn(i) over [0, n) with a summation order fixed by n and grain alone.
 template <class T, class Fn>
 [[nodiscard]] T deterministic_sum(std::size_t n, Fn&& fn, std::size_t grain = default_grain) {

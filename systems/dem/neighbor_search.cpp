@@ -56,16 +56,14 @@ double max_displacement2(FieldSpan<const double, 3> x, FieldSpan<const double, 3
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             const double a = x0[i] - r0[i], b = x1[i] - r1[i], c = x2[i] - r2[i];
             const double q = a * a + b * b + c * c;
-            m = (q > m || q != q) ? q : m; // NaN sticks: once m is NaN, q > m is false
+            m = max_keeping_nan(m, q);
         }
         return m;
     };
     const tbb::blocked_range<std::size_t> all(0, n, default_grain);
     if (n <= default_grain)
         return block(all, 0.0);
-    return tbb::parallel_reduce(all, 0.0, block, [](double a, double b) {
-        return a != a ? a : (b != b ? b : std::max(a, b));
-    });
+    return tbb::parallel_reduce(all, 0.0, block, max_keeping_nan);
 }
 
 void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,

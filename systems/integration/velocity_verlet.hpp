@@ -81,8 +81,7 @@ public:
         auto x = v.template get<particle::Position>();
         const double dt = ctx.dt;
         Kick<V, Fs...> kk(v, dt);
-        // The largest |v|^2 of the drift, per thread (a maximum: any order gives the same;
-        // NaN sticks, as in dem::max_displacement2).
+        // The largest |v|^2 of the drift, per thread (max_keeping_nan: any order gives the same).
         tbb::enumerable_thread_specific<double> vmax2(0.0);
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
             kk(b, e, halves);
@@ -118,7 +117,7 @@ public:
         });
         double m = 0.0;
         for (const double q : vmax2)
-            m = (q > m || q != q) ? q : m; // NaN sticks: once m is NaN, q > m is false
+            m = max_keeping_nan(m, q);
         auto& last = v.template get<LastDrift>();
         last.step = ctx.step;
         last.distance = dt * std::sqrt(m);
