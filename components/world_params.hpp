@@ -1,7 +1,8 @@
 #pragma once
-// Resources every scene has: the box, gravity and the clock of the particle integrator.
+// Resources every scene has: the box, gravity and the state of the particle integrator.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string_view>
 
 namespace fb {
@@ -26,6 +27,15 @@ struct LastDrift {
     static constexpr std::string_view name = "last_drift";
     std::int64_t step = -2; // -2: none yet
     double distance = 0;    // [m]
+};
+
+// A closing half kick that VerletKick left to the next step's VerletKickDrift
+// (StepContext::defer_kick): `apply` does it now, for a caller that must see v^{n+1} before that
+// step (Simulation::synchronize). Empty: none is pending.
+struct PendingKick {
+    static constexpr std::string_view name = "pending_kick";
+    std::function<void()> apply;
+    double dt = 0; // the step it belongs to [s]
 };
 
 } // namespace fb

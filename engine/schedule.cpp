@@ -54,6 +54,7 @@ void Schedule::add_subcycle(std::string name, Schedule inner, int substeps) {
         StepContext sub = ctx;
         sub.dt = ctx.dt / substeps;
         sub.substeps = substeps;
+        sub.defer_kick = false; // the sub-cycle defers its own kicks (substep, substeps)
         for (int k = 0; k < substeps; ++k) {
             sub.substep = k;
             sub.step = ctx.step * substeps + k;

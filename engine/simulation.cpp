@@ -1,5 +1,6 @@
 #include "engine/simulation.hpp"
 
+#include "components/world_params.hpp"
 #include "engine/checkpoint.hpp"
 #include "engine/errors.hpp"
 #include "engine/io/csv.hpp"
@@ -51,13 +52,17 @@ void Simulation::initialize() {
         initial_state_(*this);
 }
 
-void Simulation::step() {
+void Simulation::step(bool observed) {
     if (!initialized_)
         initialize();
     StepContext ctx;
     ctx.step = step_;
     ctx.time = time_;
     ctx.dt = dt_;
+    bool hook_due = false;
+    for (const auto& h : sync_hooks_)
+        hook_due = hook_due || (step_ + 1) % h.every == 0;
+    ctx.defer_kick = !observed && !hook_due;
     if (schedule_.serial())
         schedule_.run_step_serial(ctx);
     else
@@ -67,9 +72,21 @@ void Simulation::step() {
     // With the origin at (0, 0) this is n dt to the bit (0.0 + x == x).
     time_ = time0_ + static_cast<double>(step_ - step0_) * dt_;
     for (auto& h : sync_hooks_)
-        h(*world_, step_);
+        if (step_ % h.every == 0)
+            h.fn(*world_, step_);
     if (updates_)
         updates_done_ += updates_(*world_);
+}
+
+void Simulation::synchronize() {
+    if (!world_->has<PendingKick>())
+        return;
+    auto& pending = world_->get<PendingKick>();
+    if (!pending.apply)
+        return;
+    const auto apply = std::move(pending.apply);
+    pending.apply = nullptr;
+    apply();
 }
 
 void Simulation::write_checkpoint(const std::string& path) {
@@ -202,8 +219,15 @@ RunStatus Simulation::run(const RunOptions& opt) {
     const double updates0 = updates_done_;
     RunStatus status = RunStatus::finished;
     try {
+        // Whether anything below looks at the state after the step that ends at step count n.
+        auto observed = [&](std::int64_t n) {
+            const std::int64_t r = n - step0_;
+            auto at = [r](std::int64_t each) { return each > 0 && r % each == 0; };
+            return n >= last || at(out_every) || at(vtk_every) || at(ckpt_every) ||
+                   at(resume_every);
+        };
         while (step_ < last) {
-            step();
+            step(observed(step_ + 1));
             if (out_every && (step_ - step0_) % out_every == 0)
                 sample();
             if (files && vtk_every && (step_ - step0_) % vtk_every == 0)
@@ -225,6 +249,7 @@ RunStatus Simulation::run(const RunOptions& opt) {
                              (updates_done_ - updates0) / std::max(wall, 1e-9));
             }
             if (interrupt_flag().load()) {
+                synchronize();
                 spdlog::warn("interrupted at step {} (t = {} s): writing checkpoint", step_, time_);
                 status = RunStatus::interrupted;
                 write_resume();
@@ -243,6 +268,7 @@ RunStatus Simulation::run(const RunOptions& opt) {
         throw;
     }
     std::signal(SIGINT, old_handler);
+    synchronize(); // nothing is pending here (the last step is observed); kept for safety
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     if (!opt.quiet)

@@ -9,6 +9,7 @@
 #include "engine/schedule.hpp"
 #include "engine/world.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -67,8 +68,12 @@ public:
 
     void add_probe(Probe p) { probes_.push_back(std::move(p)); }
 
-    void add_sync_hook(std::function<void(World&, std::int64_t step)> f) {
-        sync_hooks_.push_back(std::move(f));
+    // f(world, step) at the sync point after each step that ends at a multiple of `every` (step:
+    // the number of steps taken). A hook that acts only every N steps says so: between its
+    // calls a step may leave work to the next one (StepContext::defer_kick), and the state is
+    // whole again wherever a hook runs.
+    void add_sync_hook(std::function<void(World&, std::int64_t step)> f, std::int64_t every = 1) {
+        sync_hooks_.push_back({std::move(f), std::max<std::int64_t>(1, every)});
     }
 
     // The scene's initial state (a poured and settled bed, the gas switched on, a cached
@@ -112,8 +117,13 @@ public:
     void prepare(const RunOptions& opt);
     // Drops this simulation's thread limit (oneTBB applies the smallest live limit process-wide).
     void release_threads() noexcept { thread_control_.reset(); }
-    // One outer step, then the sync hooks.
-    void step();
+    // One outer step, then the sync hooks that are due. observed = false: the caller will not
+    // look at the state before the next step() or synchronize(), so the step may defer its
+    // closing half kick to the next one (when no sync hook is due after it either).
+    void step(bool observed = true);
+    // Completes what the last step deferred (a no-op if nothing is): the state is then the
+    // end-of-step state, bit for bit as if nothing had been deferred.
+    void synchronize();
     // Steps until end_time with output; honours SIGINT. Throws PhysicsError on instability.
     RunStatus run(const RunOptions& opt);
 
@@ -166,7 +176,11 @@ private:
     std::function<double(World&)> updates_;
     std::function<void(Simulation&)> initial_state_;
     std::vector<Probe> probes_;
-    std::vector<std::function<void(World&, std::int64_t)>> sync_hooks_;
+    struct SyncHook {
+        std::function<void(World&, std::int64_t)> fn;
+        std::int64_t every = 1;
+    };
+    std::vector<SyncHook> sync_hooks_;
     std::vector<RestartHook> restart_hooks_;
     std::vector<std::function<void(Simulation&, const std::string&)>> finish_hooks_;
     std::vector<bool> finish_on_interrupt_; // per finish hook

@@ -304,15 +304,10 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
 
     const auto sort_every = p.integer("dem.sort_interval");
     if (sort_every > 0)
-        sim->add_sync_hook([sort_every](World& wd, std::int64_t step) {
-            if (step % sort_every == 0)
-                dem::sort_particles(wd);
-        });
+        sim->add_sync_hook([](World& wd, std::int64_t) { dem::sort_particles(wd); }, sort_every);
     const auto stats_every = p.integer("report.stats_every");
     if (stats_every > 0)
-        sim->add_sync_hook([stats_every](World& wd, std::int64_t step) {
-            if (step % stats_every != 0)
-                return;
+        sim->add_sync_hook([](World& wd, std::int64_t step) {
             const auto& nl = wd.get<dem::NeighborList>();
             spdlog::info("dem: step {} | neighbour rebuilds {} (+{} after sort/restart) | list "
                          "pairs {} (half list) | near-wall {} | contacts pp {} wall {} | {} "
@@ -320,7 +315,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
                          step, nl.rebuilds, nl.resorts, nl.pairs(), nl.near_wall.size(),
                          wd.get<dem::ParticleContactStats>().contacts,
                          wd.get<dem::WallContactStats>().contacts, bytes_per_particle(wd));
-        });
+        }, stats_every);
 
     // Rest check at the sync point; stopping goes through the run loop, which checkpoints.
     const double g = p.real("gravity");
@@ -329,8 +324,8 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
     const std::int64_t check_every = std::max<std::int64_t>(1, steps_for(p.real("settle.check_interval"), dt));
     const std::int64_t min_steps = steps_for(p.real("settle.min_time"), dt);
     Simulation* s = sim.get();
-    sim->add_sync_hook([s, ke_rest, check_every, min_steps](World& wd, std::int64_t step) {
-        if (step < min_steps || step % check_every != 0)
+    sim->add_sync_hook([s, ke_rest, min_steps](World& wd, std::int64_t step) {
+        if (step < min_steps)
             return;
         const double ke = rest_measure(wd, mean_kinetic_energy(wd));
         if (ke < ke_rest) {
@@ -342,7 +337,7 @@ std::unique_ptr<Simulation> build_settle_bed(const ParamSet& p) {
                              : "; translation only: without friction a spin moves nothing");
             s->request_stop();
         }
-    });
+    }, check_every);
 
     sim->add_probe({"ke_per_particle [J]", [](World& wd) {
                         const KineticEnergy e = mean_kinetic_energy(wd);

@@ -63,8 +63,9 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
         sim->initialize(); // the scene's prepare stage (a settled bed, maybe cached): not timed
     else
         sim->restart_from(opt.restart);
+    // Nothing looks at the state between the steps of a loop (only after its last one).
     for (std::int64_t i = 0; i < opt.warmup; ++i)
-        sim->step();
+        sim->step(i + 1 == opt.warmup);
     sim->schedule().reset_timings();
     const bool gas = sim->world().has<gas::PressureSolverStats>();
     const auto cg0 = gas ? sim->world().get<gas::PressureSolverStats>() : gas::PressureSolverStats{};
@@ -77,7 +78,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     const double time0 = sim->time();
     const auto t0 = std::chrono::steady_clock::now();
     for (std::int64_t i = 0; i < opt.steps; ++i)
-        sim->step();
+        sim->step(i + 1 == opt.steps);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double updates = sim->particle_updates_done() - u0;
     const std::size_t np = sim->world().particles().size();

@@ -27,6 +27,14 @@
 // guards do: they check finiteness and the box, which a deferred kick moves by one sub-step).
 // This saves one pass over the force accumulators and the velocities per sub-step (two of the
 // ~20 % the two kicks took of a coupled step). The pair must sit in the same schedule.
+//
+// Between outer steps the same holds when nothing looks at the state in between
+// (StepContext::defer_kick, set by Simulation::step when no output, checkpoint or sync hook is
+// due): VerletKick then records its half as pending (PendingKick) and the next step's
+// VerletKickDrift applies it with its own, as inside a sub-cycle. A caller that must see v^{n+1}
+// before that step calls Simulation::synchronize(), which applies the pending half on its own
+// (the same two additions, in the same order: the same bits). The DEM-only scenes get the saving
+// this way; the coupled scenes' outer steps have a sync hook due every step, so they do not.
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
 #include "engine/access.hpp"
@@ -49,6 +57,7 @@ namespace fb {
 inline void install_integrator(World& w, const std::array<double, 3>& g) {
     w.emplace<Gravity>().g = g;
     w.emplace<LastDrift>();
+    w.emplace<PendingKick>();
 }
 
 template <FieldTag... Fs>
@@ -72,14 +81,27 @@ class VerletKickDrift<ForceSum<Fs...>, TorqueSum<Ts...>> {
 public:
     static constexpr std::string_view name = "verlet_kick_drift";
     using reads = Reads<particle::InvMass, particle::InvInertia, Gravity, Fs..., Ts...>;
-    using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity, LastDrift>;
+    using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity, LastDrift,
+                          PendingKick>;
 
     template <class V>
     void run(const StepContext& ctx, V& v) {
-        // Sub-step k > 0 of a sub-cycle: the previous sub-step's closing half kick is still due.
-        const int halves = ctx.substep > 0 ? 2 : 1;
-        auto x = v.template get<particle::Position>();
         const double dt = ctx.dt;
+        // Sub-step k > 0 of a sub-cycle, or a deferred outer step before: the previous step's
+        // closing half kick is still due. Applied here with this step's opening half when the
+        // step is the same (always, unless a scene changed its step in between).
+        auto& pending = v.template get<PendingKick>();
+        bool owed = ctx.substep > 0;
+        if (pending.apply) {
+            if (pending.dt == dt) {
+                owed = true;
+            } else {
+                pending.apply();
+            }
+            pending.apply = nullptr;
+        }
+        const int halves = owed ? 2 : 1;
+        auto x = v.template get<particle::Position>();
         Kick<V, Fs...> kk(v, dt);
         // The largest |v|^2 of the drift, per thread (max_keeping_nan: any order gives the same).
         tbb::enumerable_thread_specific<double> vmax2(0.0);
@@ -188,14 +210,25 @@ class VerletKick<ForceSum<Fs...>, TorqueSum<Ts...>> {
 public:
     static constexpr std::string_view name = "verlet_kick";
     using reads = Reads<particle::InvMass, particle::InvInertia, Gravity, Fs..., Ts...>;
-    using writes = Writes<particle::Velocity, particle::AngularVelocity>;
+    using writes = Writes<particle::Velocity, particle::AngularVelocity, PendingKick>;
 
     template <class V>
     void run(const StepContext& ctx, V& v) {
+        using Pair = VerletKickDrift<ForceSum<Fs...>, TorqueSum<Ts...>>;
         // Not the last sub-step of a sub-cycle: the next VerletKickDrift applies this half.
         if (ctx.substep + 1 < ctx.substeps)
             return;
-        VerletKickDrift<ForceSum<Fs...>, TorqueSum<Ts...>>::template kick<V, Fs...>(v, ctx.dt);
+        if (ctx.defer_kick && ctx.substeps == 1) {
+            // Left to the next step, or to Simulation::synchronize. The spans stay valid until
+            // then: particles move between arrays only at a sync point, which comes after one.
+            auto& pending = v.template get<PendingKick>();
+            pending.dt = ctx.dt;
+            pending.apply = [kk = typename Pair::template Kick<V, Fs...>(v, ctx.dt)] {
+                parallel_for_blocks(kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
+            };
+            return;
+        }
+        Pair::template kick<V, Fs...>(v, ctx.dt);
     }
 };
 

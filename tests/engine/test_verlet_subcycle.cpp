@@ -2,7 +2,7 @@
 // next sub-step's VerletKickDrift (velocity_verlet.hpp), which must give exactly the state of the
 // pair run as separate steps. A force that depends on position (a spring to the origin) and a
 // torque that depends on the spin (a rotational dashpot) make every half kick different, so a
-// lost, doubled or misplaced half changes the bits.
+// lost, doubled or misplaced half changes the bits. (Between outer steps: test_deferred_kick.cpp.)
 #include "components/particle_fields.hpp"
 #include "components/world_params.hpp"
 #include "engine/schedule.hpp"
