@@ -90,6 +90,7 @@ void Simulation::synchronize() {
 }
 
 void Simulation::write_checkpoint(const std::string& path) {
+    synchronize(); // a checkpoint holds the end-of-step state, whoever asks for it
     CheckpointHeader h;
     h.version = checkpoint_format_version;
     h.scenario = scenario_;
@@ -115,6 +116,8 @@ void Simulation::load_checkpoint(const std::string& path) {
         throw CheckpointError("checkpoint '" + path + "' belongs to scenario '" + hdr.scenario +
                               "', not '" + scenario_ + "'");
     const CheckpointHeader h = read_checkpoint(path, *world_);
+    if (world_->has<PendingKick>()) // a half kick pending from before belongs to the old state
+        world_->get<PendingKick>().apply = nullptr;
     initialized_ = true;
     step_ = h.step;
     time_ = h.time;

@@ -8,6 +8,7 @@
 #include <doctest/doctest.h>
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -47,5 +48,14 @@ TEST_CASE("outer steps that nobody looks at defer their half kick: the same bits
     CHECK(differed);
     CHECK(test::first_difference(a->world(), b->world()).empty());
     CHECK(called == std::vector<std::int64_t>{4, 8, 12, 16, 20, 24, 28});
+    // A checkpoint written after a deferred step holds the end-of-step state (it synchronizes).
+    a->step();
+    b->step(false);
+    REQUIRE(b->world().get<PendingKick>().apply);
+    const auto file = std::filesystem::temp_directory_path() / "fb_test_deferred_kick.ckpt";
+    b->write_checkpoint(file.string());
+    std::filesystem::remove(file);
+    CHECK(!b->world().get<PendingKick>().apply);
+    CHECK(test::first_difference(a->world(), b->world()).empty());
 }
 
