@@ -252,7 +252,6 @@ RunStatus Simulation::run(const RunOptions& opt) {
                              (updates_done_ - updates0) / std::max(wall, 1e-9));
             }
             if (interrupt_flag().load()) {
-                synchronize();
                 spdlog::warn("interrupted at step {} (t = {} s): writing checkpoint", step_, time_);
                 status = RunStatus::interrupted;
                 write_resume();
@@ -271,7 +270,9 @@ RunStatus Simulation::run(const RunOptions& opt) {
         throw;
     }
     std::signal(SIGINT, old_handler);
-    synchronize(); // nothing is pending here (the last step is observed); kept for safety
+    // Whole again for the finish hooks: after an interrupt the last step may have deferred (the
+    // checkpoints synchronize on their own, write_checkpoint).
+    synchronize();
     const double wall =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     if (!opt.quiet)
