@@ -152,6 +152,11 @@ def kbe(run_dir, name="kbe.csv"):
     return {(num(r["threshold"]), r["method"]): num(r["k_be"]) for r in read_csv(path)} if os.path.exists(path) else {}
 
 
+def own_bed(sets):
+    """Whether a variant's settings change the grid (or the nozzle cells on it)."""
+    return any(kv.split("=", 1)[0].startswith(("grid.", "nozzle.")) for kv in sets)
+
+
 def run(a, name, sets):
     out = os.path.join(a.out, name)
     log = os.path.join(a.out, name + ".log")
@@ -169,7 +174,14 @@ def run(a, name, sets):
                  "remove it, or give an existing run with --reference-dir")
     else:
         cmd = [a.fluidbed, "run", a.scenario, "--out", out, "--overwrite", "--threads", str(a.threads)]
-        if a.restart:
+        if a.restart and own_bed(sets):
+            # A checkpoint cannot be loaded into another grid: this variant fluidizes its own bed
+            # from the settled one (the prepare cache keys that by the box, not the grid, so a
+            # cached settled bed of the same build and box is reused), with the --set of every
+            # run (give fluidize.time, fluidize.check_time as the restart's bed had them).
+            print(f"{name}: changes the grid, so it is prepared and fluidized on its own grid "
+                  "instead of continuing from --restart", file=sys.stderr)
+        elif a.restart:
             # The parameters are the checkpoint's; the variant's --set applies from its time on.
             cmd += ["--restart", a.restart]
         elif a.preset:
@@ -211,7 +223,9 @@ def main():
                     "class's cached fluidized bed at t0) instead of preparing it: the knobs then act "
                     "from that state on, so every run shares the bed and the fluidization, and a "
                     "knob that changes the settled bed's key does not re-settle it (--preset is "
-                    "ignored: the checkpoint holds the parameters)")
+                    "ignored: the checkpoint holds the parameters). A variant that sets grid.* or "
+                    "nozzle.* cannot continue from it: it is fluidized on its own grid from the "
+                    "cached settled bed, and its wall time includes that fluidization")
     ap.add_argument("--threshold", type=float, default=0.85)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="bench-speed-error")
