@@ -177,10 +177,13 @@ def run(a, name, sets):
         if a.restart and own_bed(sets):
             # A checkpoint cannot be loaded into another grid: this variant fluidizes its own bed
             # from the settled one (the prepare cache keys that by the box, not the grid, so a
-            # cached settled bed of the same build and box is reused), with the --set of every
-            # run (give fluidize.time, fluidize.check_time as the restart's bed had them).
+            # cached settled bed of the same build and box is reused). Its parameters are the
+            # scenario's (with --preset only when given) and the --set of every run: give
+            # fluidize.time and fluidize.check_time as the restart's bed had them.
             print(f"{name}: changes the grid, so it is prepared and fluidized on its own grid "
                   "instead of continuing from --restart", file=sys.stderr)
+            if a.preset_given:
+                cmd += ["--preset", a.preset]
         elif a.restart:
             # The parameters are the checkpoint's; the variant's --set applies from its time on.
             cmd += ["--restart", a.restart]
@@ -210,7 +213,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--fluidbed", default="build/fluidbed")
     ap.add_argument("--scenario", default="geldart-b-bubble")
-    ap.add_argument("--preset", default="quick")
+    ap.add_argument("--preset", default=None, help="preset of every run (default: quick; with "
+                    "--restart: none, the checkpoint holds the parameters, and a grid variant gets "
+                    "the scenario's defaults unless --preset is given)")
     ap.add_argument("--set", action="append", default=[], help="key=value for every run")
     ap.add_argument("--reference", default="", help="comma-separated key=value of the reference run")
     ap.add_argument("--reference-dir", default="", help="a finished run to use as the reference "
@@ -230,6 +235,9 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", default="bench-speed-error")
     a = ap.parse_args()
+    a.preset_given = a.preset is not None
+    if a.preset is None:
+        a.preset = "quick"
     os.makedirs(a.out, exist_ok=True)
     split = lambda s: [x for x in s.split(",") if x]
     if a.runs_only:
