@@ -4,6 +4,7 @@
 #include "systems/gas/gas_step.hpp"
 
 #include <spdlog/spdlog.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <cmath>
@@ -32,6 +33,9 @@ struct Lattice {
         return std::size_t(i + pad) + std::size_t(m[0]) * (std::size_t(j + pad) + std::size_t(m[1]) * std::size_t(k + pad));
     }
     [[nodiscard]] std::size_t at(const std::array<int, 3>& c) const noexcept { return at(c[0], c[1], c[2]); }
+    [[nodiscard]] std::array<std::ptrdiff_t, 3> strides() const noexcept {
+        return {1, std::ptrdiff_t(m[0]), std::ptrdiff_t(m[0]) * std::ptrdiff_t(m[1])};
+    }
     [[nodiscard]] std::size_t raw(const std::array<int, 3>& c) const noexcept {
         return std::size_t(c[0]) + std::size_t(N[0]) * (std::size_t(c[1]) + std::size_t(N[1]) * std::size_t(c[2]));
     }
@@ -414,79 +418,72 @@ struct GasSolver::Impl {
         return type_at(d, hi, c) == BoundaryType::pressure_outlet;
     }
 
-    // Ghost layers of the padded velocity of component d.
+    // Ghost layers of the padded velocity of component d. Walks the boundary layers with the
+    // lattice strides; the fills and their order are those of the per-face form this replaced
+    // (normal direction first, then the tangential ones in axis order), so the same numbers land.
     void fill_velocity_ghosts(int d) {
-        auto& u = up[d];
+        double* u = up[d].data();
         const Lattice& L = fl[d];
+        const std::array<std::ptrdiff_t, 3> st = L.strides();
         // Normal direction: reflect oddly about the boundary value (walls, inlets), or copy it
-        // (outlets, zero gradient).
-        for (int k = 0; k < L.N[2]; ++k)
-            for (int j = 0; j < L.N[1]; ++j)
-                for (int i = 0; i < L.N[0]; ++i) {
-                    std::array<int, 3> f{i, j, k};
-                    if (f[d] != 0 && f[d] != L.N[d] - 1)
-                        continue;
-                    const bool hi = f[d] != 0;
-                    auto c = f;
-                    if (hi)
-                        c[d] -= 1;
-                    const bool out = type_at(d, hi, c) == BoundaryType::pressure_outlet;
-                    const double ub = u[L.at(f)];
-                    for (int gl = 1; gl <= pad; ++gl) {
-                        auto gf = f, mf = f;
-                        gf[d] += hi ? gl : -gl;
-                        mf[d] += hi ? -gl : gl;
-                        u[L.at(gf)] = out ? ub : 2 * ub - u[L.at(mf)];
+        // (outlets, zero gradient). The boundary faces' cells share the faces' tangential indices.
+        {
+            const int p = d == 0 ? 1 : 0, q = d == 2 ? 1 : 2; // tangential axes, increasing
+            for (int side = 0; side < 2; ++side) {
+                const auto& patches = bpatch[d][side];
+                const std::ptrdiff_t fd = side ? L.N[d] - 1 : 0, dir = side ? 1 : -1;
+                for (int t1 = 0; t1 < L.N[q]; ++t1)
+                    for (int t0 = 0; t0 < L.N[p]; ++t0) {
+                        const auto* pt = patches[std::size_t(t0) + std::size_t(grid.n[p]) * std::size_t(t1)];
+                        const bool out = pt && pt->type == BoundaryType::pressure_outlet;
+                        const std::ptrdiff_t f = (fd + pad) * st[d] + (t0 + pad) * st[p] + (t1 + pad) * st[q];
+                        const double ub = u[f];
+                        for (int gl = 1; gl <= pad; ++gl)
+                            u[f + dir * gl * st[d]] = out ? ub : 2 * ub - u[f - dir * gl * st[d]];
                     }
-                }
-        // Tangential directions, in axis order (edges and corners take the later fill).
+            }
+        }
+        // Tangential directions, in axis order (edges and corners take the later fill). The
+        // patch is that of the boundary cell the face is clamped onto.
         for (int e = 0; e < 3; ++e) {
             if (e == d)
                 continue;
-            std::array<int, 3> lo{-pad, -pad, -pad}, hi{L.N[0] + pad, L.N[1] + pad, L.N[2] + pad};
-            lo[e] = 0;
-            hi[e] = 1;
-            for (int side = 0; side < 2; ++side)
-                for (int k = lo[2]; k < hi[2]; ++k)
-                    for (int j = lo[1]; j < hi[1]; ++j)
-                        for (int i = lo[0]; i < hi[0]; ++i) {
-                            std::array<int, 3> f{i, j, k};
-                            f[e] = side ? L.N[e] - 1 : 0;
-                            // The boundary cell whose face patch decides: clamp into the grid.
-                            std::array<int, 3> c = f;
-                            for (int q = 0; q < 3; ++q)
-                                c[q] = std::clamp(c[q], 0, grid.n[q] - 1);
-                            const BoundaryType t = type_at(e, side == 1, c);
-                            const double s = (t == BoundaryType::free_slip_wall ||
-                                              t == BoundaryType::pressure_outlet) ? 1.0 : -1.0;
-                            for (int gl = 1; gl <= pad; ++gl) {
-                                auto gf = f, mf = f;
-                                gf[e] += side ? gl : -gl;
-                                mf[e] += side ? -(gl - 1) : (gl - 1);
-                                u[L.at(gf)] = s * u[L.at(mf)];
-                            }
-                        }
+            const int p = e == 0 ? 1 : 0, q = e == 2 ? 1 : 2; // the other axes, increasing
+            for (int side = 0; side < 2; ++side) {
+                const auto& patches = bpatch[e][side];
+                const std::ptrdiff_t fe = side ? L.N[e] - 1 : 0, dir = side ? 1 : -1;
+                for (int t1 = -pad; t1 < L.N[q] + pad; ++t1) {
+                    const int c1 = std::clamp(t1, 0, grid.n[q] - 1);
+                    for (int t0 = -pad; t0 < L.N[p] + pad; ++t0) {
+                        const int c0 = std::clamp(t0, 0, grid.n[p] - 1);
+                        const auto* pt = patches[std::size_t(c0) + std::size_t(grid.n[p]) * std::size_t(c1)];
+                        const BoundaryType t = pt ? pt->type : BoundaryType::no_slip_wall;
+                        const double sg = (t == BoundaryType::free_slip_wall ||
+                                           t == BoundaryType::pressure_outlet) ? 1.0 : -1.0;
+                        const std::ptrdiff_t f = (fe + pad) * st[e] + (t0 + pad) * st[p] + (t1 + pad) * st[q];
+                        for (int gl = 1; gl <= pad; ++gl)
+                            u[f + dir * gl * st[e]] = sg * u[f - dir * (gl - 1) * st[e]];
+                    }
+                }
+            }
         }
     }
 
-    // Zero-gradient ghosts of a padded lattice array (mass fluxes, cell scalars).
-    static void fill_copy_ghosts(std::vector<double>& a, const Lattice& L) {
+    // Zero-gradient ghosts of a padded lattice array (mass fluxes, cell scalars), axis by axis.
+    static void fill_copy_ghosts(std::vector<double>& arr, const Lattice& L) {
+        double* v = arr.data();
+        const std::array<std::ptrdiff_t, 3> st = L.strides();
         for (int e = 0; e < 3; ++e) {
-            std::array<int, 3> lo{-pad, -pad, -pad}, hi{L.N[0] + pad, L.N[1] + pad, L.N[2] + pad};
-            lo[e] = 0;
-            hi[e] = 1;
-            for (int side = 0; side < 2; ++side)
-                for (int k = lo[2]; k < hi[2]; ++k)
-                    for (int j = lo[1]; j < hi[1]; ++j)
-                        for (int i = lo[0]; i < hi[0]; ++i) {
-                            std::array<int, 3> f{i, j, k};
-                            f[e] = side ? L.N[e] - 1 : 0;
-                            for (int gl = 1; gl <= pad; ++gl) {
-                                auto gf = f;
-                                gf[e] += side ? gl : -gl;
-                                a[L.at(gf)] = a[L.at(f)];
-                            }
-                        }
+            const int p = e == 0 ? 1 : 0, q = e == 2 ? 1 : 2;
+            for (int side = 0; side < 2; ++side) {
+                const std::ptrdiff_t fe = side ? L.N[e] - 1 : 0, dir = side ? 1 : -1;
+                for (int t1 = -pad; t1 < L.N[q] + pad; ++t1)
+                    for (int t0 = -pad; t0 < L.N[p] + pad; ++t0) {
+                        const std::ptrdiff_t f = (fe + pad) * st[e] + (t0 + pad) * st[p] + (t1 + pad) * st[q];
+                        for (int gl = 1; gl <= pad; ++gl)
+                            v[f + dir * gl * st[e]] = v[f];
+                    }
+            }
         }
     }
 };
@@ -612,41 +609,65 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     const Lattice& CL = m.cl;
     constexpr double max_finite = std::numeric_limits<double>::max();
 
-    // 0. Old mass; padded copies of the state.
-    std::copy(s.mass, s.mass + nc, s.mass_old);
-    for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                const std::size_t c = grid.cell(i, j, k), pc = CL.at(i, j, k);
-                m.er[pc] = s.eps[c] * s.rho[c];
-                m.emu[pc] = s.eps[c] * s.mu[c];
-            }
-    Impl::fill_copy_ghosts(m.er, CL);
-    Impl::fill_copy_ghosts(m.emu, CL);
-    for (int d = 0; d < 3; ++d) {
-        const Lattice& L = m.fl[d];
-        for (int k = 0; k < L.N[2]; ++k)
-            for (int j = 0; j < L.N[1]; ++j)
-                for (int i = 0; i < L.N[0]; ++i) {
-                    const std::array<int, 3> f{i, j, k};
-                    m.up[d][L.at(f)] = s.u[d][L.raw(f)];
-                    m.fp[d][L.at(f)] = s.flux[d][L.raw(f)];
-                }
-        m.fill_velocity_ghosts(d);
-        Impl::fill_copy_ghosts(m.fp[d], L);
-    }
-    for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                double dv = 0;
+    // 0. Old mass; padded copies of the state; div u. The interior row by row, the planes in
+    //    parallel: every element is written once, from inputs this part does not write, so the
+    //    values are those of any order and thread count. div u reads the face velocities of
+    //    the state (its faces are interior ones of the face lattices, whose padded copy holds
+    //    the same numbers). Then the ghost layers, one array per task (each fill is sequential in
+    //    itself: a later axis copies the ghosts of an earlier one into the edges and corners).
+    {
+        const std::size_t planes = std::size_t(std::max({m.fl[0].N[2], m.fl[1].N[2], m.fl[2].N[2]}));
+        parallel_for_blocks(planes, [&](std::size_t kb, std::size_t ke) {
+            for (int k = int(kb); k < int(ke); ++k) {
+                if (k < n[2])
+                    for (int j = 0; j < n[1]; ++j) {
+                        const std::size_t c0 = grid.cell(0, j, k), p0 = CL.at(0, j, k);
+                        std::copy(s.mass + c0, s.mass + c0 + std::size_t(n[0]), s.mass_old + c0);
+                        double* __restrict er = m.er.data() + p0;
+                        double* __restrict emu = m.emu.data() + p0;
+                        double* __restrict dv = m.divu.data() + p0;
+                        const double* eps = s.eps + c0;
+                        const double* rho = s.rho + c0;
+                        const double* mu = s.mu + c0;
+                        // Face (i, j, k) and its upper neighbour in d, in the raw face arrays.
+                        const double* u0 = s.u[0] + m.fl[0].raw({0, j, k});
+                        const double* u1 = s.u[1] + m.fl[1].raw({0, j, k});
+                        const double* u1p = s.u[1] + m.fl[1].raw({0, j + 1, k});
+                        const double* u2 = s.u[2] + m.fl[2].raw({0, j, k});
+                        const double* u2p = s.u[2] + m.fl[2].raw({0, j, k + 1});
+                        for (int i = 0; i < n[0]; ++i) {
+                            er[i] = eps[i] * rho[i];
+                            emu[i] = eps[i] * mu[i];
+                            double d = 0;
+                            d += (u0[i + 1] - u0[i]) / h[0];
+                            d += (u1p[i] - u1[i]) / h[1];
+                            d += (u2p[i] - u2[i]) / h[2];
+                            dv[i] = d;
+                        }
+                    }
                 for (int d = 0; d < 3; ++d) {
-                    std::array<int, 3> a{i, j, k}, b2{i, j, k};
-                    b2[d] += 1;
-                    dv += (m.up[d][m.fl[d].at(b2)] - m.up[d][m.fl[d].at(a)]) / h[d];
+                    const Lattice& L = m.fl[d];
+                    if (k >= L.N[2])
+                        continue;
+                    for (int j = 0; j < L.N[1]; ++j) {
+                        const std::size_t r = L.raw({0, j, k}), a = L.at(0, j, k);
+                        const auto len = std::ptrdiff_t(L.N[0]);
+                        std::copy(s.u[d] + r, s.u[d] + r + len, m.up[d].data() + a);
+                        std::copy(s.flux[d] + r, s.flux[d] + r + len, m.fp[d].data() + a);
+                    }
                 }
-                m.divu[CL.at(i, j, k)] = dv;
             }
-    Impl::fill_copy_ghosts(m.divu, CL);
+        }, 1);
+        tbb::parallel_invoke([&] { Impl::fill_copy_ghosts(m.er, CL); },
+                             [&] { Impl::fill_copy_ghosts(m.emu, CL); },
+                             [&] { Impl::fill_copy_ghosts(m.divu, CL); },
+                             [&] { m.fill_velocity_ghosts(0); }, [&] { m.fill_velocity_ghosts(1); },
+                             [&] { m.fill_velocity_ghosts(2); },
+                             [&] {
+                                 for (int d = 0; d < 3; ++d)
+                                     Impl::fill_copy_ghosts(m.fp[d], m.fl[d]);
+                             });
+    }
 
     // Share of a cell's drag reaction that goes to its lower / upper face in d: half each, or all
     // to the one face that carries a momentum unknown, so that no reaction is lost at walls.
