@@ -207,44 +207,49 @@ void PorosityMap::throw_overpacked(std::int64_t step, const PorosityLimits& lim)
 void GasToCells::gas_to_cells(const Grid& g, const gas::GasBoundary& bc, const double* p,
                               const std::array<const double*, 3>& u, const std::array<double*, 3>& cu,
                               const std::array<double*, 3>& gp) {
-    parallel_for_blocks(g.cells(), [&](std::size_t cb, std::size_t ce) {
-        for (std::size_t c = cb; c < ce; ++c) {
-            const std::array<int, 3> ci{int(c % g.n[0]), int((c / g.n[0]) % g.n[1]), int(c / (std::size_t(g.n[0]) * g.n[1]))};
-            for (int d = 0; d < 3; ++d) {
-                std::array<int, 3> N = g.n;
-                N[d] += 1;
-                auto fidx = [&](int off) {
-                    auto f = ci;
-                    f[d] += off;
-                    return std::size_t(f[0]) + std::size_t(N[0]) * (f[1] + std::size_t(N[1]) * f[2]);
-                };
-                cu[d][c] = 0.5 * (u[d][fidx(0)] + u[d][fidx(1)]);
-                double sum = 0;
-                int cnt = 0;
-                for (int side = 0; side < 2; ++side) {
-                    auto q = ci;
-                    q[d] += side ? 1 : -1;
-                    if (q[d] >= 0 && q[d] < g.n[d]) {
-                        const double dp = p[g.cell(q[0], q[1], q[2])] - p[c];
-                        sum += (side ? dp : -dp) / g.h[d];
-                        ++cnt;
-                        continue;
+    // Row by row (x rows of cells, the rows in parallel): per cell and direction d the faces below
+    // and above are f and f + s_d on the face lattice of d, and the neighbour cells c -/+ t_d.
+    const int n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
+    const std::size_t rows = std::size_t(n1) * std::size_t(n2);
+    parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
+        for (std::size_t row = rb; row < re; ++row) {
+            const int j = int(row % std::size_t(n1)), k = int(row / std::size_t(n1));
+            const std::size_t c0 = g.cell(0, j, k);
+            // Lattice index of face (0, j, k) and the stride to the face above, per direction.
+            const std::size_t f0[3] = {std::size_t(n0 + 1) * (std::size_t(j) + std::size_t(n1) * std::size_t(k)),
+                                       std::size_t(n0) * (std::size_t(j) + std::size_t(n1 + 1) * std::size_t(k)),
+                                       c0};
+            const std::size_t fs[3] = {1, std::size_t(n0), std::size_t(n0) * std::size_t(n1)};
+            const std::size_t cs[3] = {1, std::size_t(n0), std::size_t(n0) * std::size_t(n1)};
+            for (int i = 0; i < n0; ++i) {
+                const std::size_t c = c0 + std::size_t(i);
+                const int ci[3] = {i, j, k};
+                for (int d = 0; d < 3; ++d) {
+                    const std::size_t f = f0[d] + std::size_t(i);
+                    cu[d][c] = 0.5 * (u[d][f] + u[d][f + fs[d]]);
+                    double sum = 0;
+                    int cnt = 0;
+                    for (int side = 0; side < 2; ++side) {
+                        const int q = ci[d] + (side ? 1 : -1);
+                        if (q >= 0 && q < g.n[d]) {
+                            const double dp = p[side ? c + cs[d] : c - cs[d]] - p[c];
+                            sum += (side ? dp : -dp) / g.h[d];
+                            ++cnt;
+                            continue;
+                        }
+                        const int a0 = d == 0 ? j : i, b0 = d == 2 ? j : k;
+                        const auto* patch = bc.find(static_cast<gas::BoundaryFace>(2 * d + side), a0, b0);
+                        if (patch && patch->type == gas::BoundaryType::pressure_outlet) {
+                            const double dp = patch->pressure - p[c];
+                            sum += (side ? dp : -dp) / (0.5 * g.h[d]);
+                            ++cnt;
+                        }
                     }
-                    int a0, b0;
-                    if (d == 0) { a0 = ci[1]; b0 = ci[2]; }
-                    else if (d == 1) { a0 = ci[0]; b0 = ci[2]; }
-                    else { a0 = ci[0]; b0 = ci[1]; }
-                    const auto* patch = bc.find(static_cast<gas::BoundaryFace>(2 * d + side), a0, b0);
-                    if (patch && patch->type == gas::BoundaryType::pressure_outlet) {
-                        const double dp = patch->pressure - p[c];
-                        sum += (side ? dp : -dp) / (0.5 * g.h[d]);
-                        ++cnt;
-                    }
+                    gp[d][c] = cnt ? sum / cnt : 0.0;
                 }
-                gp[d][c] = cnt ? sum / cnt : 0.0;
             }
         }
-    });
+    }, 8);
 }
 
 } // namespace fb::coupling
