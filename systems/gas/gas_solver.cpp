@@ -61,17 +61,20 @@ inline double effective_courant(double C, double f) noexcept {
     return C > 0.5 ? 0.5 + f * (C - 0.5) : C;
 }
 
-inline double van_leer(double r) noexcept { return (r + std::abs(r)) / (1.0 + std::abs(r)); }
-
 // TVD value at a face between nodes lo (index 0) and hi (1), given the four nodes
-// lo-1, lo, hi, hi+1 and the flux sign.
+// lo-1, lo, hi, hi+1 and the flux sign: van Leer's limiter psi(r) = (r + |r|)/(1 + |r|) on the
+// ratio r = q/D of the upwind difference q = U - UU to the downwind one D = D_node - U,
+//   u_face = U + psi(r) D / 2,
+// evaluated as the harmonic form it reduces to, with one division instead of two:
+//   r <= 0 (q D <= 0, an extremum or a flat side): psi = 0, u_face = U (first-order upwind);
+//   r > 0: psi = 2r/(1 + r), so psi D / 2 = q D/(q + D), where q and D have one sign and
+//   q + D cannot vanish.
 inline double tvd(double m, double a, double b, double c, double d) noexcept {
     // m >= 0: upwind b, downwind c, far upwind a; else upwind c, downwind b, far upwind d.
     const double U = m >= 0 ? b : c, D = m >= 0 ? c : b, UU = m >= 0 ? a : d;
-    const double den = D - U;
-    if (std::abs(den) < 1e-300)
-        return U;
-    return U + 0.5 * van_leer((U - UU) / den) * den;
+    const double den = D - U, q = U - UU;
+    const double qd = q * den;
+    return qd > 0 ? U + qd / (q + den) : U;
 }
 
 BoundaryFace face_of(int d, bool hi) { return static_cast<BoundaryFace>(2 * d + (hi ? 1 : 0)); }
@@ -603,6 +606,10 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     const auto& n = grid.n;
     const auto& h = grid.h;
     const double V = grid.volume();
+    // Reciprocals of the spacings and the cell volume: the predictor multiplies by them (a
+    // division per use cost the loop more than anything else in it).
+    const double ih[3] = {1.0 / h[0], 1.0 / h[1], 1.0 / h[2]};
+    const double inv_V = 1.0 / V;
     const std::array<double, 3> area{h[1] * h[2], h[0] * h[2], h[0] * h[1]};
     const std::size_t nc = grid.cells();
     const double RT = par.gas_constant * par.temperature;
@@ -751,7 +758,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     conv += (side ? ms : -ms) * (us - uf);
                 }
             }
-            conv /= V;
+            conv *= inv_V;
             // Viscous stress divergence.
             double visc = 0;
             {
@@ -760,9 +767,9 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 f1[d] += 1;
                 auto f0 = f;
                 f0[d] -= 1;
-                const double tp = m.emu[CL.at(cp)] * (2 * (U[L.at(f1)] - uf) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cp)]);
-                const double tm = m.emu[CL.at(cm)] * (2 * (uf - U[L.at(f0)]) / h[d] - (2.0 / 3.0) * m.divu[CL.at(cm)]);
-                visc += (tp - tm) / h[d];
+                const double tp = m.emu[CL.at(cp)] * (2 * (U[L.at(f1)] - uf) * ih[d] - (2.0 / 3.0) * m.divu[CL.at(cp)]);
+                const double tm = m.emu[CL.at(cm)] * (2 * (uf - U[L.at(f0)]) * ih[d] - (2.0 / 3.0) * m.divu[CL.at(cm)]);
+                visc += (tp - tm) * ih[d];
             }
             for (int e = 0; e < 3; ++e) {
                 if (e == d)
@@ -772,12 +779,12 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 for (int side = 0; side < 2; ++side) {
                     auto fa = f, fb = f;
                     if (side) fb[e] += 1; else fa[e] -= 1;
-                    const double dud = (U[L.at(fb)] - U[L.at(fa)]) / h[e];
+                    const double dud = (U[L.at(fb)] - U[L.at(fa)]) * ih[e];
                     std::array<int, 3> q1 = f, q2 = f; // u_e at the edge, either side in d
                     q1[e] += side;
                     q2[e] += side;
                     q1[d] -= 1;
-                    const double due = (m.up[e][Le.at(q2)] - m.up[e][Le.at(q1)]) / h[d];
+                    const double due = (m.up[e][Le.at(q2)] - m.up[e][Le.at(q1)]) * ih[d];
                     // eps mu on the edge: mean of the four cells around it.
                     auto c1 = cm, c2 = cp, c3 = cm, c4 = cp;
                     c3[e] += side ? 1 : -1;
@@ -785,12 +792,12 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     const double emu_e = 0.25 * (m.emu[CL.at(c1)] + m.emu[CL.at(c2)] + m.emu[CL.at(c3)] + m.emu[CL.at(c4)]);
                     tau[side] = emu_e * (dud + due);
                 }
-                visc += (tau[1] - tau[0]) / h[e];
+                visc += (tau[1] - tau[0]) * ih[e];
             }
             // Pressure gradient (outlet: Dirichlet value on the face, half a cell away).
             double dpdx;
             if (below_in && above_in)
-                dpdx = (s.p[ce(cp)] - s.p[ce(cm)]) / h[d];
+                dpdx = (s.p[ce(cp)] - s.p[ce(cm)]) * ih[d];
             else if (above_in)
                 dpdx = (s.p[ce(cp)] - m.patch_at(d, false, cp)->pressure) / (0.5 * h[d]);
             else
@@ -807,10 +814,10 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 Fs += w * s.solid_force[d][ce(cp)];
                 Ks += w * s.solid_coef[ce(cp)];
             }
-            const double a = er_f + dt * Ks;
-            m.ustar[d][fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * g[d] - Fs);
-            m.dcoef[d][fr] = dt * eps_f / a;
-            m.relax[d][fr] = er_f / a;
+            const double ia = 1.0 / (er_f + dt * Ks);
+            m.ustar[d][fr] = uf + dt * ia * (-conv - eps_f * dpdx + visc + er_f * g[d] - Fs);
+            m.dcoef[d][fr] = dt * eps_f * ia;
+            m.relax[d][fr] = er_f * ia;
         };
         // Interior faces (0 < f_d < n_d): the same arithmetic in the same order as `general`,
         // with the neighbours as fixed strides from indices that advance by one along a row, so
@@ -840,7 +847,7 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
         double* __restrict UST = m.ustar[d].data();
         double* __restrict DC = m.dcoef[d].data();
         double* __restrict RLX = m.relax[d].data();
-        const double hd = h[d], gd = g[d];
+        const double ihd = ih[d], gd = g[d];
         auto fast = [&](std::size_t fr, std::size_t iU, std::size_t iC, std::size_t rc, std::size_t iE1,
                         std::size_t iE2, double wb, double wa) {
             const double er_f = 0.5 * (ER[iC - Cs[d]] + ER[iC]);
@@ -866,39 +873,39 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 else
                     conv_axis(e, ms_t(FP2, L2s, iE2), ms_t(FP2, L2s, iE2 + L2s[e2]));
             }
-            conv /= V;
+            conv *= inv_V;
             double visc = 0;
             {
                 const std::size_t cm = iC - Cs[d];
-                const double tp = EMU[iC] * (2 * (Uv[iU + Ls[d]] - uf) / hd - (2.0 / 3.0) * DIV[iC]);
-                const double tm = EMU[cm] * (2 * (uf - Uv[iU - Ls[d]]) / hd - (2.0 / 3.0) * DIV[cm]);
-                visc += (tp - tm) / hd;
+                const double tp = EMU[iC] * (2 * (Uv[iU + Ls[d]] - uf) * ihd - (2.0 / 3.0) * DIV[iC]);
+                const double tm = EMU[cm] * (2 * (uf - Uv[iU - Ls[d]]) * ihd - (2.0 / 3.0) * DIV[cm]);
+                visc += (tp - tm) * ihd;
             }
             auto shear = [&](int e, const double* __restrict UPe, const std::size_t* LEs, std::size_t iE) {
                 const std::size_t se = Ls[e], ce = Cs[e], cm = iC - Cs[d];
                 double tau[2];
                 for (int side = 0; side < 2; ++side) {
-                    const double dud = side ? (Uv[iU + se] - Uv[iU]) / h[e] : (Uv[iU] - Uv[iU - se]) / h[e];
+                    const double dud = side ? (Uv[iU + se] - Uv[iU]) * ih[e] : (Uv[iU] - Uv[iU - se]) * ih[e];
                     const std::size_t ie = side ? iE + LEs[e] : iE;
-                    const double due = (UPe[ie] - UPe[ie - LEs[d]]) / hd;
+                    const double due = (UPe[ie] - UPe[ie - LEs[d]]) * ihd;
                     const std::size_t c3 = side ? cm + ce : cm - ce, c4 = side ? iC + ce : iC - ce;
                     const double emu_e = 0.25 * (EMU[cm] + EMU[iC] + EMU[c3] + EMU[c4]);
                     tau[side] = emu_e * (dud + due);
                 }
-                visc += (tau[1] - tau[0]) / h[e];
+                visc += (tau[1] - tau[0]) * ih[e];
             };
             shear(e1, UP1, L1s, iE1);
             shear(e2, UP2, L2s, iE2);
-            const double dpdx = (P[rc] - P[rc - Rs[d]]) / hd;
+            const double dpdx = (P[rc] - P[rc - Rs[d]]) * ihd;
             double Fs = 0, Ks = 0;
             Fs += wb * SF[rc - Rs[d]];
             Ks += wb * SC[rc - Rs[d]];
             Fs += wa * SF[rc];
             Ks += wa * SC[rc];
-            const double a = er_f + dt * Ks;
-            UST[fr] = uf + dt / a * (-conv - eps_f * dpdx + visc + er_f * gd - Fs);
-            DC[fr] = dt * eps_f / a;
-            RLX[fr] = er_f / a;
+            const double ia = 1.0 / (er_f + dt * Ks);
+            UST[fr] = uf + dt * ia * (-conv - eps_f * dpdx + visc + er_f * gd - Fs);
+            DC[fr] = dt * eps_f * ia;
+            RLX[fr] = er_f * ia;
         };
         // Owner computes: each face writes only its own ustar, dcoef, erf. One task per few rows.
         const std::size_t rows = std::size_t(L.N[1]) * std::size_t(L.N[2]);
