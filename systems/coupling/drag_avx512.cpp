@@ -55,10 +55,25 @@ FB_AVX512_INLINE __m256i cell_axis(__m256i base, int o, int n, int stride) {
     return _mm256_mullo_epi32(c, _mm256_set1_epi32(stride));
 }
 
-// Quantity k of 8 particles from their rows of 8 (a gather from L1).
-FB_AVX512_INLINE __m512d column(const double* rows, int k) {
-    const __m256i row8 = _mm256_setr_epi32(0, 8, 16, 24, 32, 40, 48, 56);
-    return _mm512_i32gather_pd(_mm256_add_epi32(row8, _mm256_set1_epi32(k)), rows, 8);
+// In-register transpose of 8 rows of 8 (row j: particle j's eight sums) into the 8 columns
+// (column k: quantity k of the 8 particles): 24 permutes. It replaced a store of the rows and a
+// gather per column, whose latency held ~16 % of the loop's samples (perf, packed B bed).
+FB_AVX512_INLINE void transpose8(const __m512d r[8], __m512d col[8]) {
+    __m512d t[8];
+    for (int p = 0; p < 4; ++p) {
+        t[2 * p] = _mm512_unpacklo_pd(r[2 * p], r[2 * p + 1]);     // (r_2p,k r_2p+1,k), k even
+        t[2 * p + 1] = _mm512_unpackhi_pd(r[2 * p], r[2 * p + 1]); // the same for k odd
+    }
+    for (int odd = 0; odd < 2; ++odd) {
+        const __m512d v0 = _mm512_shuffle_f64x2(t[odd], t[2 + odd], 0x44);
+        const __m512d v1 = _mm512_shuffle_f64x2(t[odd], t[2 + odd], 0xEE);
+        const __m512d w0 = _mm512_shuffle_f64x2(t[4 + odd], t[6 + odd], 0x44);
+        const __m512d w1 = _mm512_shuffle_f64x2(t[4 + odd], t[6 + odd], 0xEE);
+        col[0 + odd] = _mm512_shuffle_f64x2(v0, w0, 0x88);
+        col[2 + odd] = _mm512_shuffle_f64x2(v0, w0, 0xDD);
+        col[4 + odd] = _mm512_shuffle_f64x2(v1, w1, 0x88);
+        col[6 + odd] = _mm512_shuffle_f64x2(v1, w1, 0xDD);
+    }
 }
 
 } // namespace
@@ -69,12 +84,8 @@ FB_AVX512 std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const
     const int sy = g.n[0], sz = g.n[0] * g.n[1];
     const __m512d pi6 = set1(std::numbers::pi / 6.0), one = set1(1.0), vinv_n = set1(inv_n);
     const __m512d sign = set1(-0.0);
-    // The interpolated quantities of 8 particles: row j = particle j's record sum.
-    alignas(64) double acc_rows[lanes * 8];
-    alignas(64) double acc_tail[lanes * 2];
     alignas(64) double w[8][lanes];
     alignas(64) std::int32_t cell[8][lanes];
-    const __m256i row2 = _mm256_setr_epi32(0, 2, 4, 6, 8, 10, 12, 14);
 
     std::size_t i = begin;
     for (; i + lanes <= end; i += lanes) {
@@ -98,22 +109,28 @@ FB_AVX512 std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const
         }
         // 2. Per particle, acc += w * record over the 8 corners in order (the scalar loop's
         //    five pairs, here one 8-wide and one 2-wide multiply-add).
+        __m512d s8[lanes];
+        __m128d s2[lanes];
         for (int j = 0; j < lanes; ++j) {
-            __m512d s8 = _mm512_setzero_pd();
-            __m128d s2 = _mm_setzero_pd();
+            s8[j] = _mm512_setzero_pd();
+            s2[j] = _mm_setzero_pd();
             for (int c = 0; c < 8; ++c) {
                 const double* r = a.cell + 10 * std::size_t(cell[c][j]);
                 const __m512d wv = set1(w[c][j]);
-                s8 = add(s8, mul(wv, _mm512_loadu_pd(r)));
-                s2 = _mm_add_pd(s2, _mm_mul_pd(_mm512_castpd512_pd128(wv), _mm_loadu_pd(r + 8)));
+                s8[j] = add(s8[j], mul(wv, _mm512_loadu_pd(r)));
+                s2[j] = _mm_add_pd(s2[j], _mm_mul_pd(_mm512_castpd512_pd128(wv), _mm_loadu_pd(r + 8)));
             }
-            _mm512_store_pd(acc_rows + 8 * j, s8);
-            _mm_store_pd(acc_tail + 2 * j, s2);
         }
-        const __m512d ea = column(acc_rows, 0), ra = column(acc_rows, 1), ma = column(acc_rows, 2);
-        const __m512d ua[3] = {column(acc_rows, 3), column(acc_rows, 4), column(acc_rows, 5)};
-        const __m512d ga[3] = {column(acc_rows, 6), column(acc_rows, 7),
-                               _mm512_i32gather_pd(row2, acc_tail, 8)};
+        __m512d col[8];
+        transpose8(s8, col);
+        // The tail's first element (gp_z) of the 8 particles: pairs, then the four lanes.
+        __m512d gz = _mm512_castpd128_pd512(_mm_unpacklo_pd(s2[0], s2[1]));
+        gz = _mm512_insertf64x2(gz, _mm_unpacklo_pd(s2[2], s2[3]), 1);
+        gz = _mm512_insertf64x2(gz, _mm_unpacklo_pd(s2[4], s2[5]), 2);
+        gz = _mm512_insertf64x2(gz, _mm_unpacklo_pd(s2[6], s2[7]), 3);
+        const __m512d ea = col[0], ra = col[1], ma = col[2];
+        const __m512d ua[3] = {col[3], col[4], col[5]};
+        const __m512d ga[3] = {col[6], col[7], gz};
 
         // 3. slip = u(x_a) - v_a, |slip|, the law, K_a = V_a beta/(1-eps), and the forces.
         const __m512d d = _mm512_loadu_pd(a.d + i);
