@@ -111,16 +111,20 @@ FB_AVX512 std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const
         //    five pairs, here one 8-wide and one 2-wide multiply-add).
         __m512d s8[lanes];
         __m128d s2[lanes];
+        // Corner by corner, the 8 particles' sums side by side: 8 independent addition chains
+        // instead of one particle's chain of 8 dependent additions at a time (each sum still
+        // adds its corners in the order c = 0..7).
         for (int j = 0; j < lanes; ++j) {
             s8[j] = _mm512_setzero_pd();
             s2[j] = _mm_setzero_pd();
-            for (int c = 0; c < 8; ++c) {
+        }
+        for (int c = 0; c < 8; ++c)
+            for (int j = 0; j < lanes; ++j) {
                 const double* r = a.cell + 10 * std::size_t(cell[c][j]);
                 const __m512d wv = set1(w[c][j]);
                 s8[j] = add(s8[j], mul(wv, _mm512_loadu_pd(r)));
                 s2[j] = _mm_add_pd(s2[j], _mm_mul_pd(_mm512_castpd512_pd128(wv), _mm_loadu_pd(r + 8)));
             }
-        }
         __m512d col[8];
         transpose8(s8, col);
         // The tail's first element (gp_z) of the 8 particles: pairs, then the four lanes.
