@@ -90,26 +90,34 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                 const std::array<int, 3> ci{ci0, cj, ck};
                 const std::size_t c = g.cell(ci0, cj, ck);
                 double vs = 0, k = 0, f[3] = {0, 0, 0};
-                for (int o = 0; o < 8; ++o) {
-                    bool t0[3], t1[3];
+                // The bins of bases (i-1, b1, b2) and (i, b1, b2) are neighbours in bin order, so
+                // the corners o and o + 1 (o even) are one contiguous run of particles, visited in
+                // the order of the 8-corner loop; a particle's x weight is that of its half.
+                // Per axis, the weight of this cell in a stencil of base b is
+                //   we = t0 (1 - p) + t1 p,  t0 = [clamp(b) == i],  t1 = [clamp(b + 1) == i],
+                // with t0, t1 as 0 or 1: the same bits as adding (1 - p) and p to 0 when they
+                // apply, and no branch in the particle loop.
+                for (int oyz = 0; oyz < 4; ++oyz) {
+                    double A[3][2], B[3][2]; // [axis][half]: the factors t0 and t1
                     int bq[3];
                     for (int e = 0; e < 3; ++e) {
-                        bq[e] = ci[e] - 1 + ((o >> e) & 1);
-                        t0[e] = std::clamp(bq[e], 0, g.n[e] - 1) == ci[e];
-                        t1[e] = std::clamp(bq[e] + 1, 0, g.n[e] - 1) == ci[e];
+                        const int o = e == 0 ? 0 : (oyz >> (e - 1)) & 1;
+                        bq[e] = ci[e] - 1 + o;
+                        for (int hx = 0; hx < 2; ++hx) {
+                            const int be = bq[e] + (e == 0 ? hx : 0);
+                            A[e][hx] = std::clamp(be, 0, g.n[e] - 1) == ci[e] ? 1.0 : 0.0;
+                            B[e][hx] = std::clamp(be + 1, 0, g.n[e] - 1) == ci[e] ? 1.0 : 0.0;
+                        }
                     }
                     const std::size_t q = (bq[0] + 1) + std::size_t(nb[0]) * ((bq[1] + 1) + std::size_t(nb[1]) * (bq[2] + 1));
-                    for (std::uint32_t r = start[q]; r < start[q + 1]; ++r) {
+                    const std::uint32_t mid = start[q + 1], last = start[q + 2];
+                    for (std::uint32_t r = start[q]; r < last; ++r) {
                         const double* __restrict p = S + ncol * r;
-                        double w = 1.0;
-                        for (int e = 0; e < 3; ++e) {
-                            double we = 0.0;
-                            if (t0[e])
-                                we += 1.0 - p[e];
-                            if (t1[e])
-                                we += p[e];
-                            w *= we;
-                        }
+                        const int hx = r < mid ? 0 : 1;
+                        const double w0 = A[0][hx] * (1.0 - p[0]) + B[0][hx] * p[0];
+                        const double w1 = A[1][0] * (1.0 - p[1]) + B[1][0] * p[1];
+                        const double w2 = A[2][0] * (1.0 - p[2]) + B[2][0] * p[2];
+                        const double w = (w0 * w1) * w2;
                         const double d = p[3];
                         vs += w * (std::numbers::pi / 6.0) * d * d * d;
                         if (drag) {
