@@ -4,6 +4,7 @@
 #include "engine/errors.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 namespace fb::coupling {
@@ -66,7 +67,8 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
             o[0] = s.f[0];
             o[1] = s.f[1];
             o[2] = s.f[2];
-            o[3] = in.d[a];
+            const double d = in.d[a];
+            o[3] = (std::numbers::pi / 6.0) * d * d * d; // V_a, once per particle
             if (drag) {
                 o[4] = in.coef[a];
                 o[5] = in.force[0][a];
@@ -89,7 +91,10 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
             for (int ci0 = 0; ci0 < g.n[0]; ++ci0) {
                 const std::array<int, 3> ci{ci0, cj, ck};
                 const std::size_t c = g.cell(ci0, cj, ck);
-                double vs = 0, k = 0, f[3] = {0, 0, 0};
+                // The sums as SSE2 pairs (part of the x86-64 baseline): (V_s, K), (F_x, F_y), F_z.
+                using Pair = double __attribute__((vector_size(16)));
+                Pair acc_vk = {0, 0}, acc_f = {0, 0};
+                double fz = 0;
                 // The bins of bases (i-1, b1, b2) and (i, b1, b2) are neighbours in bin order, so
                 // the corners o and o + 1 (o even) are one contiguous run of particles, visited in
                 // the order of the 8-corner loop; a particle's x weight is that of its half.
@@ -118,19 +123,24 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                         const double w1 = A[1][0] * (1.0 - p[1]) + B[1][0] * p[1];
                         const double w2 = A[2][0] * (1.0 - p[2]) + B[2][0] * p[2];
                         const double w = (w0 * w1) * w2;
-                        const double d = p[3];
-                        vs += w * (std::numbers::pi / 6.0) * d * d * d;
+                        const Pair wp = {w, w};
                         if (drag) {
-                            k += w * p[4];
-                            for (int e = 0; e < 3; ++e)
-                                f[e] += w * p[5 + e];
+                            Pair vk, fxy;
+                            std::memcpy(&vk, p + 3, sizeof vk);
+                            std::memcpy(&fxy, p + 5, sizeof fxy);
+                            acc_vk += wp * vk;
+                            acc_f += wp * fxy;
+                            fz += w * p[7];
+                        } else {
+                            acc_vk[0] += w * p[3];
                         }
                     }
                 }
-                phi[c] = vs * inv_v;
-                out.coef[c] = k * inv_v;
-                for (int e = 0; e < 3; ++e)
-                    out.force[e][c] = f[e] * inv_v;
+                phi[c] = acc_vk[0] * inv_v;
+                out.coef[c] = acc_vk[1] * inv_v;
+                out.force[0][c] = acc_f[0] * inv_v;
+                out.force[1][c] = acc_f[1] * inv_v;
+                out.force[2][c] = fz * inv_v;
             }
         }
     }, 2);
