@@ -30,6 +30,21 @@ public:
         auto mm = v.template get<gas::MolarMass>();
         auto mu = v.template get<gas::Viscosity>();
         const Wilke1950 law(n, set.molar_mass.data(), set.viscosity.data());
+        // The species count as a compile-time constant for the common mixtures (N2 + CO2 is 2),
+        // so the per-cell loops unroll; the operations and their order are the generic ones.
+        switch (n) {
+        case 1: cells<1>(law, y, mm, mu); break;
+        case 2: cells<2>(law, y, mm, mu); break;
+        case 3: cells<3>(law, y, mm, mu); break;
+        default: cells<0>(law, y, mm, mu); break;
+        }
+    }
+
+private:
+    // N > 0: the count at compile time (n == N); N = 0: the law's run-time count.
+    template <int N, class Y, class M, class U>
+    static void cells(const Wilke1950& law, const Y& y, M& mm, U& mu) {
+        const int n = N > 0 ? N : law.size();
         parallel_for_blocks(mm.size(), [&](std::size_t b, std::size_t e) {
             std::array<double, max_species> yc{};
             for (std::size_t c = b; c < e; ++c) {
@@ -39,9 +54,9 @@ public:
                     closing -= yc[s];
                 }
                 yc[0] = closing;
-                const double m = law.molar_mass(yc.data());
+                const double m = law.molar_mass<N>(yc.data());
                 mm[c] = m;
-                mu[c] = law.viscosity(yc.data(), m);
+                mu[c] = law.viscosity<N>(yc.data(), m);
             }
         });
     }

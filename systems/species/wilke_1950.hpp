@@ -39,10 +39,13 @@ public:
 
     [[nodiscard]] double phi(int i, int j) const noexcept { return phi_[i][j]; }
 
-    // Mixture molar mass from mass fractions y[0..n) [kg/mol].
+    // Mixture molar mass from mass fractions y[0..n) [kg/mol]. N > 0: the caller's compile-time
+    // n (== size()), so that the loops unroll; the same operations in the same order.
+    template <int N = 0>
     [[nodiscard]] double molar_mass(const double* y) const noexcept {
+        const int n = N > 0 ? N : n_;
         double s = 0;
-        for (int i = 0; i < n_; ++i)
+        for (int i = 0; i < n; ++i)
             s += y[i] * inv_m_[i];
         return 1.0 / s;
     }
@@ -53,20 +56,24 @@ public:
     }
 
     // The same with the mixture molar mass m = molar_mass(y) already known [Pa s].
+    template <int N = 0>
     [[nodiscard]] double viscosity(const double* y, double m) const noexcept {
+        const int n = N > 0 ? N : n_;
         std::array<double, n_max> x{};
-        for (int i = 0; i < n_; ++i)
+        for (int i = 0; i < n; ++i)
             x[i] = y[i] * inv_m_[i] * m;
-        return viscosity_from_mole_fractions(x.data());
+        return viscosity_from_mole_fractions<N>(x.data());
     }
 
+    template <int N = 0>
     [[nodiscard]] double viscosity_from_mole_fractions(const double* x) const noexcept {
+        const int n = N > 0 ? N : n_;
         double mu = 0;
-        for (int i = 0; i < n_; ++i) {
+        for (int i = 0; i < n; ++i) {
             if (x[i] == 0.0)
                 continue; // an absent species contributes nothing (and 0/0 is avoided)
             double den = 0;
-            for (int j = 0; j < n_; ++j)
+            for (int j = 0; j < n; ++j)
                 den += x[j] * phi_[i][j];
             mu += x[i] * mu_[i] / den;
         }
