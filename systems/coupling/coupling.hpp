@@ -41,7 +41,8 @@
 // bound (Stencil::at's three divisions and floors, the law's divisions and square root, the
 // interpolation on SSE2 pairs). Where the CPU has AVX-512 the default setting (trilinear,
 // interval 1) runs drag_avx512.hpp's loop instead, eight particles at a time and bit-identical:
-// ~18 ns (0.49 of the scalar loop). The porosity map keeps its scratch between calls
+// ~18 ns (0.49 of the scalar loop; 0.82 of that since its sums are transposed in registers and
+// its corners run outside its particles, bench/README.md session 20). The porosity map keeps its scratch between calls
 // (MappingWorkspace) and gathers from particle data copied into bin order. Not done: the drag
 // could hold the stencil of each particle for the sub-cycle only if particles moved less than
 // the interpolation error allows, which is a fidelity option to measure, not a default.
