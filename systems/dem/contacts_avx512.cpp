@@ -550,7 +550,7 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
 
 #else
 ContactStats lsd_block_avx512(const BlockArrays&, const LsdConstants&, double, std::size_t,
-                              std::size_t, ContactStats acc) {
+                              std::size_t, std::size_t, ContactStats acc) {
     return acc; // never called: avx512_supported() is false off x86-64
 }
 ContactStats lsd_walls_avx512(const WallArrays&, const LsdConstants&, double,
