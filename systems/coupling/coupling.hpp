@@ -313,10 +313,20 @@ private:
             auto cu = v.template get<CellVelocity>();
             auto gp = v.template get<PressureGradient>();
             cells_.resize(nc);
+            if (avx512_) {
+                lines_.resize(nc);
+                gp_z_.resize(nc);
+            }
             parallel_for_blocks(nc, [&](std::size_t b, std::size_t e) {
                 for (std::size_t c = b; c < e; ++c)
                     cells_[c] = {{Pair{eps[c], rho[c]}, Pair{mu[c], cu(c, 0)}, Pair{cu(c, 1), cu(c, 2)},
                                   Pair{gp(c, 0), gp(c, 1)}, Pair{gp(c, 2), 0.0}}};
+                if (avx512_)
+                    for (std::size_t c = b; c < e; ++c) {
+                        lines_[c] = {{eps[c], rho[c], mu[c], cu(c, 0), cu(c, 1), cu(c, 2),
+                                      gp(c, 0), gp(c, 1)}};
+                        gp_z_[c] = gp(c, 2);
+                    }
             });
         }
         const CellRecord* __restrict cell = cells_.data();
@@ -349,7 +359,7 @@ private:
             lanes.coefficient = [](const void* l, double e, double r, double m, double d,
                                    double sl) { return static_cast<const Law*>(l)->coefficient(e, r, m, d, sl); };
             arrays = {X[0], X[1], X[2], Vp[0], Vp[1], Vp[2], D,
-                      reinterpret_cast<const double*>(cell), FD[0], FD[1], FD[2], FP[0], FP[1], FP[2],
+                      lines_.data()->v, gp_z_.data(), FD[0], FD[1], FD[2], FP[0], FP[1], FP[2],
                       FM[0], FM[1], FM[2], KM};
         }
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
@@ -435,8 +445,15 @@ private:
         });
     }
 
-    static_assert(sizeof(CellRecord) == 10 * sizeof(double)); // the vector loop's record
     std::vector<CellRecord> cells_; // per gas step, rebuilt on sub-step 0
+    // The vector loop's layout of the same values (drag_avx512.hpp): the first eight per cell
+    // as one 64-byte line, gp_z apart. Measured against the 80-byte record: bench/README.md
+    // (session 22).
+    struct alignas(64) CellLine {
+        double v[8];
+    };
+    std::vector<CellLine> lines_;
+    std::vector<double> gp_z_;
     drag::DragModel law_;
     int interval_ = 1;
     MappingScheme scheme_ = MappingScheme::trilinear;

@@ -118,12 +118,14 @@ FB_AVX512 std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const
             s8[j] = _mm512_setzero_pd();
             s2[j] = _mm_setzero_pd();
         }
+        // The first eight quantities of a cell are one aligned cache line (an 80-byte record
+        // split three lines in four); gp_z is in its own array, its lane 0 the scalar's sum.
         for (int c = 0; c < 8; ++c)
             for (int j = 0; j < lanes; ++j) {
-                const double* r = a.cell + 10 * std::size_t(cell[c][j]);
+                const std::size_t q = std::size_t(cell[c][j]);
                 const __m512d wv = set1(w[c][j]);
-                s8[j] = add(s8[j], mul(wv, _mm512_loadu_pd(r)));
-                s2[j] = _mm_add_pd(s2[j], _mm_mul_pd(_mm512_castpd512_pd128(wv), _mm_loadu_pd(r + 8)));
+                s8[j] = add(s8[j], mul(wv, _mm512_load_pd(a.cell + 8 * q)));
+                s2[j] = _mm_add_sd(s2[j], _mm_mul_sd(_mm512_castpd512_pd128(wv), _mm_load_sd(a.cell_gp_z + q)));
             }
         __m512d col[8];
         transpose8(s8, col);

@@ -4,8 +4,8 @@
 // spends most of its ~60 ns per particle on the stencil's three divisions and floors, the law's
 // divisions and square root, and the 8-cell interpolation done on pairs. Here:
 //   1. the stencil (base cells, weights, the 8 cell indices and weights) of 8 particles at once;
-//   2. per particle, the interpolation of a cell record (10 doubles) as one 8-wide and one 2-wide
-//      multiply-add per cell instead of five pairs;
+//   2. per particle, the interpolation of the cell's nine quantities as one 8-wide multiply-add
+//      on its aligned 64-byte line and one scalar one for gp_z, per cell, instead of five pairs;
 //   3. the slip, the law and the forces of 8 particles at once. Ergun (and Ergun's branch of
 //      Gidaspow's combination) are vectorised; a lane that needs another law's powers (Wen-Yu,
 //      Beetstra) calls the law's scalar coefficient() with that lane's inputs.
@@ -35,7 +35,10 @@ struct LawLanes {
 
 struct DragArrays {
     const double *x0, *x1, *x2, *v0, *v1, *v2, *d;
-    const double* cell; // per cell: eps, rho, mu, u_x, u_y, u_z, gp_x, gp_y, gp_z, 0 (80 bytes)
+    // Per cell, 64-byte aligned: eps, rho, mu, u_x, u_y, u_z, gp_x, gp_y (one cache line each);
+    // and gp_z in an array of its own.
+    const double* cell;
+    const double* cell_gp_z;
     double *fd0, *fd1, *fd2, *fp0, *fp1, *fp2, *fm0, *fm1, *fm2, *km;
 };
 
