@@ -306,30 +306,46 @@ private:
         const bool first = ctx.substep == 0;
         const double inv_n = 1.0 / ctx.substeps;
         const std::size_t nc = g.cells();
-        if (first || cells_.size() != nc) {
+        if (first || (avx512_ ? lines_.size() : cells_.size()) != nc) {
             auto eps = v.template get<gas::VolumeFraction>();
             auto rho = v.template get<gas::Density>();
             auto mu = v.template get<gas::Viscosity>();
             auto cu = v.template get<CellVelocity>();
             auto gp = v.template get<PressureGradient>();
-            cells_.resize(nc);
+            // One layout per process: the vector loop's lines (its scalar tail reads them as
+            // records), else the records.
             if (avx512_) {
                 lines_.resize(nc);
                 gp_z_.resize(nc);
-            }
-            parallel_for_blocks(nc, [&](std::size_t b, std::size_t e) {
-                for (std::size_t c = b; c < e; ++c)
-                    cells_[c] = {{Pair{eps[c], rho[c]}, Pair{mu[c], cu(c, 0)}, Pair{cu(c, 1), cu(c, 2)},
-                                  Pair{gp(c, 0), gp(c, 1)}, Pair{gp(c, 2), 0.0}}};
-                if (avx512_)
+                parallel_for_blocks(nc, [&](std::size_t b, std::size_t e) {
                     for (std::size_t c = b; c < e; ++c) {
                         lines_[c] = {{eps[c], rho[c], mu[c], cu(c, 0), cu(c, 1), cu(c, 2),
                                       gp(c, 0), gp(c, 1)}};
                         gp_z_[c] = gp(c, 2);
                     }
-            });
+                });
+            } else {
+                cells_.resize(nc);
+                parallel_for_blocks(nc, [&](std::size_t b, std::size_t e) {
+                    for (std::size_t c = b; c < e; ++c)
+                        cells_[c] = {{Pair{eps[c], rho[c]}, Pair{mu[c], cu(c, 0)},
+                                      Pair{cu(c, 1), cu(c, 2)}, Pair{gp(c, 0), gp(c, 1)},
+                                      Pair{gp(c, 2), 0.0}}};
+                });
+            }
         }
         const CellRecord* __restrict cell = cells_.data();
+        const CellLine* __restrict line = lines_.data();
+        const double* __restrict gp_z = gp_z_.data();
+        const bool lines = avx512_;
+        // Cell q's record from whichever layout this process keeps (the same values).
+        auto record = [&](std::size_t q) -> CellRecord {
+            if (!lines)
+                return cell[q];
+            const double* l = line[q].v;
+            return {{Pair{l[0], l[1]}, Pair{l[2], l[3]}, Pair{l[4], l[5]}, Pair{l[6], l[7]},
+                     Pair{gp_z[q], 0.0}}};
+        };
         const std::size_t sy = std::size_t(g.n[0]), sz = sy * std::size_t(g.n[1]);
         // Raw column pointers, so that the stores below do not force reloads of the spans.
         const double* __restrict X[3] = {x.comp(0), x.comp(1), x.comp(2)};
@@ -384,7 +400,7 @@ private:
                     const int o0 = c & 1, o1 = (c >> 1) & 1, o2 = (c >> 2) & 1;
                     const double w = wx[o0] * wy[o1] * wz[o2];
                     const Pair wp = {w, w};
-                    const CellRecord& r = cell[ix[o0] + iy[o1] + iz[o2]];
+                    const CellRecord r = record(ix[o0] + iy[o1] + iz[o2]);
                     for (int k = 0; k < 5; ++k)
                         acc[k] += wp * r.q[k];
                 }
@@ -445,10 +461,10 @@ private:
         });
     }
 
-    std::vector<CellRecord> cells_; // per gas step, rebuilt on sub-step 0
-    // The vector loop's layout of the same values (drag_avx512.hpp): the first eight per cell
-    // as one 64-byte line, gp_z apart. Measured against the 80-byte record: bench/README.md
-    // (session 22).
+    std::vector<CellRecord> cells_; // per gas step, rebuilt on sub-step 0 (the scalar loop's)
+    // The vector loop's layout of the same values (drag_avx512.hpp), instead of cells_: the
+    // first eight per cell as one 64-byte line, gp_z apart (the record's 64-byte load split a
+    // cache line for three cells in four; drag 0.95, bench/README.md session 22).
     struct alignas(64) CellLine {
         double v[8];
     };
