@@ -337,10 +337,9 @@ private:
         const CellRecord* __restrict cell = cells_.data();
         const CellLine* __restrict line = lines_.data();
         const double* __restrict gp_z = gp_z_.data();
-        const bool lines = avx512_;
         // Cell q's record from whichever layout this process keeps (the same values).
         auto record = [&](std::size_t q) -> CellRecord {
-            if (!lines)
+            if (!avx512_)
                 return cell[q];
             const double* l = line[q].v;
             return {{Pair{l[0], l[1]}, Pair{l[2], l[3]}, Pair{l[4], l[5]}, Pair{l[6], l[7]},
@@ -375,7 +374,7 @@ private:
             lanes.coefficient = [](const void* l, double e, double r, double m, double d,
                                    double sl) { return static_cast<const Law*>(l)->coefficient(e, r, m, d, sl); };
             arrays = {X[0], X[1], X[2], Vp[0], Vp[1], Vp[2], D,
-                      lines_.data()->v, gp_z_.data(), FD[0], FD[1], FD[2], FP[0], FP[1], FP[2],
+                      reinterpret_cast<const double*>(line), gp_z, FD[0], FD[1], FD[2], FP[0], FP[1], FP[2],
                       FM[0], FM[1], FM[2], KM};
         }
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
