@@ -17,6 +17,7 @@
 //
 // The schedule is state that changes during a run (the nozzle turns to CO2 at t0 and back to N2 at
 // t0 + dt), so the resource is checkpointable: save/load write the whole patch list.
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -126,6 +127,23 @@ struct GasBoundary {
             if (q.face == f && q.covers(ia, ib))
                 p = &q;
         return p;
+    }
+
+    // find() for every boundary face of domain face f at once, over its na x nb tangential cell
+    // indices (entry ia + na ib): the patches painted in their order, so a later one overrides an
+    // earlier one where they overlap; nullptr is a no-slip wall. O(faces + patch areas), where
+    // calling find per face tests every patch at every face (0.8 ms per gas step on the 6 cm B grid).
+    void owners(BoundaryFace f, int na, int nb, std::vector<const BoundaryPatch*>& out) const {
+        out.assign(std::size_t(na) * std::size_t(nb), nullptr);
+        for (const auto& q : patches) {
+            if (q.face != f)
+                continue;
+            const int a0 = std::clamp(q.a[0], 0, na), a1 = std::clamp(q.a[1], 0, na);
+            const int b0 = std::clamp(q.b[0], 0, nb), b1 = std::clamp(q.b[1], 0, nb);
+            for (int ib = b0; ib < b1; ++ib)
+                for (int ia = a0; ia < a1; ++ia)
+                    out[std::size_t(ia) + std::size_t(na) * std::size_t(ib)] = &q;
+        }
     }
 
     void save(std::ostream& os) const {

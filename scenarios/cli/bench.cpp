@@ -4,6 +4,7 @@
 #include "components/gas_fields.hpp"
 #include "systems/coupling/drag_avx512.hpp"
 #include "systems/dem/contacts_avx512.hpp"
+#include "systems/gas/predictor_row.hpp"
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -86,14 +87,15 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
     const auto timings = sim->schedule().timings();
-    // The contact and drag loops this process uses (FLUIDBED_CONTACT_KERNEL,
-    // FLUIDBED_DRAG_KERNEL; same results, other speed).
+    // The contact, drag and gas predictor loops this process uses (FLUIDBED_CONTACT_KERNEL,
+    // FLUIDBED_DRAG_KERNEL, FLUIDBED_GAS_KERNEL; same results, other speed).
     const std::string kernel(fb::simd::kernel_name(dem::simd::contact_kernel()));
     const std::string drag_kernel(fb::simd::kernel_name(coupling::simd::drag_kernel()));
+    const std::string gas_kernel(fb::simd::kernel_name(gas::gas_kernel()));
     std::printf("scenario %s | commit %s | threads %d | particles %zu | cells %zu | %s | "
-                "contact kernel %s | drag kernel %s\n",
+                "contact kernel %s | drag kernel %s | gas kernel %s\n",
                 name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str(), kernel.c_str(),
-                drag_kernel.c_str());
+                drag_kernel.c_str(), gas_kernel.c_str());
     std::printf("%-40s %10s %12s %12s %8s\n", "system", "calls", "total [s]", "mean [us]",
                 "share");
     for (const auto& t : timings) {
@@ -152,6 +154,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["machine"] = {{"host", host()}, {"cpu", cpu_model()}};
     j["contact_kernel"] = kernel;
     j["drag_kernel"] = drag_kernel;
+    j["gas_kernel"] = gas_kernel;
     if (dem)
         j["neighbor_list"] = {{"rebuilds", rebuilds},
                               {"entries_per_particle", entries},

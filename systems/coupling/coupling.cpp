@@ -228,6 +228,12 @@ void GasToCells::gas_to_cells(const Grid& g, const gas::GasBoundary& bc, const d
     // Row by row (x rows of cells, the rows in parallel): per cell and direction d the faces below
     // and above are f and f + s_d on the face lattice of d, and the neighbour cells c -/+ t_d.
     const int n0 = g.n[0], n1 = g.n[1], n2 = g.n[2];
+    // The patch of every boundary face, [2 d + side][a + n_a b] (GasBoundary::find for them all).
+    std::array<std::vector<const gas::BoundaryPatch*>, 6> owner;
+    for (int side = 0; side < 6; ++side) {
+        const int d = side / 2;
+        bc.owners(static_cast<gas::BoundaryFace>(side), d == 0 ? n1 : n0, d == 2 ? n1 : n2, owner[std::size_t(side)]);
+    }
     const std::size_t rows = std::size_t(n1) * std::size_t(n2);
     parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
         for (std::size_t row = rb; row < re; ++row) {
@@ -256,7 +262,7 @@ void GasToCells::gas_to_cells(const Grid& g, const gas::GasBoundary& bc, const d
                             continue;
                         }
                         const int a0 = d == 0 ? j : i, b0 = d == 2 ? j : k;
-                        const auto* patch = bc.find(static_cast<gas::BoundaryFace>(2 * d + side), a0, b0);
+                        const auto* patch = owner[std::size_t(2 * d + side)][std::size_t(a0) + std::size_t(d == 0 ? n1 : n0) * std::size_t(b0)];
                         if (patch && patch->type == gas::BoundaryType::pressure_outlet) {
                             const double dp = patch->pressure - p[c];
                             sum += (side ? dp : -dp) / (0.5 * g.h[d]);

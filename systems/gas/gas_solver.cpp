@@ -2,6 +2,7 @@
 #include "engine/errors.hpp"
 #include "engine/parallel.hpp"
 #include "systems/gas/gas_step.hpp"
+#include "systems/gas/predictor_row.hpp"
 
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_invoke.h>
@@ -59,22 +60,6 @@ std::string num(double v, int digits = 4) {
 // the step convected, u^n, which is the pair the step's stability depends on). NaN stays NaN.
 inline double effective_courant(double C, double f) noexcept {
     return C > 0.5 ? 0.5 + f * (C - 0.5) : C;
-}
-
-// TVD value at a face between nodes lo (index 0) and hi (1), given the four nodes
-// lo-1, lo, hi, hi+1 and the flux sign: van Leer's limiter psi(r) = (r + |r|)/(1 + |r|) on the
-// ratio r = q/D of the upwind difference q = U - UU to the downwind one D = D_node - U,
-//   u_face = U + psi(r) D / 2,
-// evaluated as the harmonic form it reduces to, with one division instead of two:
-//   r <= 0 (q D <= 0, an extremum or a flat side): psi = 0, u_face = U (first-order upwind);
-//   r > 0: psi = 2r/(1 + r), so psi D / 2 = q D/(q + D), where q and D have one sign and
-//   q + D cannot vanish.
-inline double tvd(double m, double a, double b, double c, double d) noexcept {
-    // m >= 0: upwind b, downwind c, far upwind a; else upwind c, downwind b, far upwind d.
-    const double U = m >= 0 ? b : c, D = m >= 0 ? c : b, UU = m >= 0 ? a : d;
-    const double den = D - U, q = U - UU;
-    const double qd = q * den;
-    return qd > 0 ? U + qd / (q + den) : U;
 }
 
 BoundaryFace face_of(int d, bool hi) { return static_cast<BoundaryFace>(2 * d + (hi ? 1 : 0)); }
@@ -385,17 +370,12 @@ struct GasSolver::Impl {
         ready = true;
     }
 
-    // Patch of every boundary face (nullptr: no-slip wall).
+    // Patch of every boundary face (nullptr: no-slip wall), per step: a scene may change them.
     void map_boundary(const GasBoundary& bc) {
         for (int d = 0; d < 3; ++d) {
             const int e0 = d == 0 ? 1 : 0, e1 = d == 2 ? 1 : 2;
-            for (int h = 0; h < 2; ++h) {
-                auto& v = bpatch[d][h];
-                v.assign(std::size_t(grid.n[e0]) * grid.n[e1], nullptr);
-                for (int bb = 0; bb < grid.n[e1]; ++bb)
-                    for (int aa = 0; aa < grid.n[e0]; ++aa)
-                        v[aa + std::size_t(grid.n[e0]) * bb] = bc.find(face_of(d, h == 1), aa, bb);
-            }
+            for (int h = 0; h < 2; ++h)
+                bc.owners(face_of(d, h == 1), grid.n[e0], grid.n[e1], bpatch[d][h]);
         }
     }
 
@@ -820,96 +800,35 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
             m.relax[d][fr] = er_f * ia;
         };
         // Interior faces (0 < f_d < n_d): the same arithmetic in the same order as `general`,
-        // with the neighbours as fixed strides from indices that advance by one along a row, so
-        // that no index is decoded per face (this loop was ~1300 instructions per face).
+        // one x row at a time (predictor_row.hpp), with the neighbours as fixed offsets along
+        // the row, so that no index is decoded per face (this loop was ~1300 instructions per
+        // face) and the row vectorises.
         constexpr int e1 = d == 0 ? 1 : 0, e2 = d == 2 ? 1 : 2;
-        const std::size_t Ls[3] = {1, std::size_t(L.m[0]), std::size_t(L.m[0]) * std::size_t(L.m[1])};
-        const std::size_t Cs[3] = {1, std::size_t(CL.m[0]), std::size_t(CL.m[0]) * std::size_t(CL.m[1])};
-        const std::size_t Rs[3] = {1, std::size_t(n[0]), std::size_t(n[0]) * std::size_t(n[1])};
         const Lattice& L1 = m.fl[e1];
         const Lattice& L2 = m.fl[e2];
-        const std::size_t L1s[3] = {1, std::size_t(L1.m[0]), std::size_t(L1.m[0]) * std::size_t(L1.m[1])};
-        const std::size_t L2s[3] = {1, std::size_t(L2.m[0]), std::size_t(L2.m[0]) * std::size_t(L2.m[1])};
-        const double* __restrict Uv = U.data();
-        const double* __restrict FPd = m.fp[d].data();
-        const double* __restrict FP1 = m.fp[e1].data();
-        const double* __restrict FP2 = m.fp[e2].data();
-        const double* __restrict UP1 = m.up[e1].data();
-        const double* __restrict UP2 = m.up[e2].data();
-        const double* __restrict ER = m.er.data();
-        const double* __restrict EMU = m.emu.data();
-        const double* __restrict DIV = m.divu.data();
-        const double* __restrict EPS = s.eps;
-        const double* __restrict P = s.p;
-        const double* __restrict SF = s.solid_force[d];
-        const double* __restrict SC = s.solid_coef;
-        double* __restrict ERF = m.erf[d].data();
-        double* __restrict UST = m.ustar[d].data();
-        double* __restrict DC = m.dcoef[d].data();
-        double* __restrict RLX = m.relax[d].data();
-        const double ihd = ih[d], gd = g[d];
-        auto fast = [&](std::size_t fr, std::size_t iU, std::size_t iC, std::size_t rc, std::size_t iE1,
-                        std::size_t iE2, double wb, double wa) {
-            const double er_f = 0.5 * (ER[iC - Cs[d]] + ER[iC]);
-            const double eps_f = 0.5 * (EPS[rc - Rs[d]] + EPS[rc]);
-            ERF[fr] = er_f;
-            const double uf = Uv[iU];
-            double conv = 0;
-            auto conv_axis = [&](int e, double ms0, double ms1) {
-                const std::size_t se = Ls[e];
-                const double us0 = tvd(ms0, Uv[iU - 2 * se], Uv[iU - se], Uv[iU], Uv[iU + se]);
-                conv += -ms0 * (us0 - uf);
-                const double us1 = tvd(ms1, Uv[iU - se], Uv[iU], Uv[iU + se], Uv[iU + 2 * se]);
-                conv += ms1 * (us1 - uf);
-            };
-            auto ms_t = [&](const double* __restrict FPe, const std::size_t* LEs, std::size_t ie) {
-                return 0.5 * (FPe[ie - LEs[d]] + FPe[ie]);
-            };
+        PredictorRow base{};
+        {
+            const auto ls = L.strides(), l1s = L1.strides(), l2s = L2.strides(), cs = CL.strides();
             for (int e = 0; e < 3; ++e) {
-                if (e == d)
-                    conv_axis(e, 0.5 * (FPd[iU - Ls[d]] + FPd[iU]), 0.5 * (FPd[iU] + FPd[iU + Ls[d]]));
-                else if (e == e1)
-                    conv_axis(e, ms_t(FP1, L1s, iE1), ms_t(FP1, L1s, iE1 + L1s[e1]));
-                else
-                    conv_axis(e, ms_t(FP2, L2s, iE2), ms_t(FP2, L2s, iE2 + L2s[e2]));
+                base.ls[e] = ls[std::size_t(e)];
+                base.l1s[e] = l1s[std::size_t(e)];
+                base.l2s[e] = l2s[std::size_t(e)];
+                base.cs[e] = cs[std::size_t(e)];
+                base.ih[e] = ih[e];
             }
-            conv *= inv_V;
-            double visc = 0;
-            {
-                const std::size_t cm = iC - Cs[d];
-                const double tp = EMU[iC] * (2 * (Uv[iU + Ls[d]] - uf) * ihd - (2.0 / 3.0) * DIV[iC]);
-                const double tm = EMU[cm] * (2 * (uf - Uv[iU - Ls[d]]) * ihd - (2.0 / 3.0) * DIV[cm]);
-                visc += (tp - tm) * ihd;
-            }
-            auto shear = [&](int e, const double* __restrict UPe, const std::size_t* LEs, std::size_t iE) {
-                const std::size_t se = Ls[e], ce = Cs[e], cm = iC - Cs[d];
-                double tau[2];
-                for (int side = 0; side < 2; ++side) {
-                    const double dud = side ? (Uv[iU + se] - Uv[iU]) * ih[e] : (Uv[iU] - Uv[iU - se]) * ih[e];
-                    const std::size_t ie = side ? iE + LEs[e] : iE;
-                    const double due = (UPe[ie] - UPe[ie - LEs[d]]) * ihd;
-                    const std::size_t c3 = side ? cm + ce : cm - ce, c4 = side ? iC + ce : iC - ce;
-                    const double emu_e = 0.25 * (EMU[cm] + EMU[iC] + EMU[c3] + EMU[c4]);
-                    tau[side] = emu_e * (dud + due);
-                }
-                visc += (tau[1] - tau[0]) * ih[e];
-            };
-            shear(e1, UP1, L1s, iE1);
-            shear(e2, UP2, L2s, iE2);
-            const double dpdx = (P[rc] - P[rc - Rs[d]]) * ihd;
-            double Fs = 0, Ks = 0;
-            Fs += wb * SF[rc - Rs[d]];
-            Ks += wb * SC[rc - Rs[d]];
-            Fs += wa * SF[rc];
-            Ks += wa * SC[rc];
-            const double ia = 1.0 / (er_f + dt * Ks);
-            UST[fr] = uf + dt * ia * (-conv - eps_f * dpdx + visc + er_f * gd - Fs);
-            DC[fr] = dt * eps_f * ia;
-            RLX[fr] = er_f * ia;
-        };
+            const std::array<std::ptrdiff_t, 3> rs{1, n[0], std::ptrdiff_t(n[0]) * n[1]};
+            base.rd = rs[std::size_t(d)];
+            base.inv_v = inv_V;
+            base.dt = dt;
+            base.g = g[std::size_t(d)];
+        }
+        const bool vector_rows = gas_kernel() == simd::Kernel::avx512;
         // Owner computes: each face writes only its own ustar, dcoef, erf. One task per few rows.
         const std::size_t rows = std::size_t(L.N[1]) * std::size_t(L.N[2]);
         parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
+            // The drag-reaction shares of a row's faces (see `share`): half, unless the far face
+            // of the cell is a wall or inlet, which only happens next to the boundary.
+            std::vector<double> wb(std::size_t(L.N[0])), wa(std::size_t(L.N[0]));
             for (std::size_t row = rb; row < re; ++row) {
                 const int j = int(row % std::size_t(L.N[1])), k = int(row / std::size_t(L.N[1]));
                 if constexpr (d != 0) {
@@ -927,19 +846,40 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     i0 = 1;
                     i1 = n[0];
                 }
-                const std::size_t fr0 = L.raw({i0, j, k}), iU0 = L.at(i0, j, k), iC0 = CL.at(i0, j, k);
-                const std::size_t rc0 = grid.cell(i0, j, k), iE10 = L1.at(i0, j, k), iE20 = L2.at(i0, j, k);
+                const auto cnt = std::size_t(i1 - i0);
                 for (int i = i0; i < i1; ++i) {
-                    const std::array<int, 3> f{i, j, k};
-                    const std::size_t o = std::size_t(i - i0);
-                    // Drag-reaction share (see `share`): half, unless the far face of the cell is
-                    // a wall or inlet, which only happens next to the boundary.
-                    std::array<int, 3> cm = f;
+                    std::array<int, 3> f{i, j, k};
+                    auto cm = f;
                     cm[d] -= 1;
-                    const double wb = f[d] > 1 ? 0.5 : share(d, cm, true);
-                    const double wa = f[d] + 1 < n[d] ? 0.5 : share(d, f, false);
-                    fast(fr0 + o, iU0 + o, iC0 + o, rc0 + o, iE10 + o, iE20 + o, wb, wa);
+                    wb[std::size_t(i - i0)] = f[d] > 1 ? 0.5 : share(d, cm, true);
+                    wa[std::size_t(i - i0)] = f[d] + 1 < n[d] ? 0.5 : share(d, f, false);
                 }
+                PredictorRow r = base;
+                const std::size_t iU = L.at(i0, j, k), iC = CL.at(i0, j, k), rc = grid.cell(i0, j, k);
+                const std::size_t fr = L.raw({i0, j, k});
+                r.u = U.data() + iU;
+                r.fd = m.fp[d].data() + iU;
+                r.f1 = m.fp[e1].data() + L1.at(i0, j, k);
+                r.f2 = m.fp[e2].data() + L2.at(i0, j, k);
+                r.u1 = m.up[e1].data() + L1.at(i0, j, k);
+                r.u2 = m.up[e2].data() + L2.at(i0, j, k);
+                r.er = m.er.data() + iC;
+                r.emu = m.emu.data() + iC;
+                r.divu = m.divu.data() + iC;
+                r.eps = s.eps + rc;
+                r.p = s.p + rc;
+                r.sf = s.solid_force[std::size_t(d)] + rc;
+                r.sc = s.solid_coef + rc;
+                r.wb = wb.data();
+                r.wa = wa.data();
+                r.erf = m.erf[d].data() + fr;
+                r.ustar = m.ustar[d].data() + fr;
+                r.dcoef = m.dcoef[d].data() + fr;
+                r.relax = m.relax[d].data() + fr;
+                if (vector_rows)
+                    predictor_row_avx512(d, r, cnt);
+                else
+                    predictor_row<d>(r, cnt);
             }
         }, 4);
     };

@@ -47,11 +47,13 @@
 // a run at Courant 1.1 stayed "bounded" for ~140 steps, then published |u| of 400 m/s and
 // negative pressures for ~8 steps before the pressure solve finally failed on NaN.
 //
-// Where the time goes (Geldart-B grid 150x40x5, packed bed, bench/README.md): the momentum
-// predictor was ~1300 instructions per face with every index decoded per face; interior faces now
-// run a row loop with fixed strides (same arithmetic, bit-identical), boundary faces keep the
-// general code. The pressure CG is now the larger part: ~30 iterations, each one operator
-// application and one pair of triangular sweeps, whose recursion along x is latency bound.
+// Where the time goes: the momentum predictor was ~1300 instructions per face with every index
+// decoded per face; interior faces now run a row kernel with fixed offsets (predictor_row.hpp,
+// same arithmetic, bit-identical), which vectorises with AVX-512: on the 6 cm B grid (60x5x150,
+// 2 threads) 2.8 -> 0.9 ms per gas step. Boundary faces keep the general code. The pressure CG
+// is now the largest part (1.9 ms there, ~7.5 iterations with IC(0)), each iteration one
+// operator application and one pair of triangular sweeps, whose recursion along x is latency
+// bound.
 #include "components/coupling_fields.hpp"
 #include "components/gas_boundary.hpp"
 #include "components/gas_fields.hpp"

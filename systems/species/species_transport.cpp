@@ -403,34 +403,21 @@ void SpeciesTransport::advance(const TransportFields& f, TracerBudget& budget, d
         const std::size_t na = d == 0 ? g.n[1] : g.n[0];
         const std::size_t nb = d == 2 ? g.n[1] : g.n[2];
         auto& owner = owner_[side];
-        owner.assign(na * nb, -1);
-        const auto& patches = f.boundary->patches;
-        for (std::size_t p = 0; p < patches.size(); ++p) {
-            const auto& q = patches[p];
-            if (q.face != face)
-                continue;
-            const std::size_t a0 = std::clamp(q.a[0], 0, static_cast<int>(na));
-            const std::size_t a1 = std::clamp(q.a[1], 0, static_cast<int>(na));
-            const std::size_t b0 = std::clamp(q.b[0], 0, static_cast<int>(nb));
-            const std::size_t b1 = std::clamp(q.b[1], 0, static_cast<int>(nb));
-            for (std::size_t ib = b0; ib < b1; ++ib)
-                for (std::size_t ia = a0; ia < a1; ++ia)
-                    owner[ia + na * ib] = static_cast<int>(p);
-        }
+        f.boundary->owners(face, int(na), int(nb), owner);
         auto& tab = inlet_[side];
         tab.assign(na * nb, nullptr);
-        int last = -1;
+        const gas::BoundaryPatch* last = nullptr;
         const double* comp = nullptr;
         for (std::size_t t = 0; t < tab.size(); ++t) {
-            const int p = owner[t];
-            if (p < 0 || patches[p].type != gas::BoundaryType::velocity_inlet)
+            const gas::BoundaryPatch* p = owner[t];
+            if (!p || p->type != gas::BoundaryType::velocity_inlet)
                 continue;
             if (p != last) { // a patch's composition once per run of its faces
                 last = p;
-                const auto& c = patches[p].inlet_composition(time);
+                const auto& c = p->inlet_composition(time);
                 comp = c.data();
                 if (static_cast<int>(c.size()) != f.set->count()) {
-                    diag_.bad_inlet = patches[p].name; // check() reports it; the face acts as a wall
+                    diag_.bad_inlet = p->name; // check() reports it; the face acts as a wall
                     comp = nullptr;
                 }
             }

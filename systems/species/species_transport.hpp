@@ -145,7 +145,7 @@ private:
     std::vector<double> y1_;                            // stage-1 fractions, species-major
     std::array<std::vector<double>, 2> m_sub_;          // cell masses at sub-step ends [kg/m^3]
     std::array<std::vector<const double*>, 6> inlet_;   // inlet composition per boundary face
-    std::array<std::vector<int>, 6> owner_;             // owning patch per boundary face (-1: none)
+    std::array<std::vector<const gas::BoundaryPatch*>, 6> owner_; // owning patch per boundary face
     std::vector<double> r_, z_, p_, q_, diag_m_;        // CG vectors
     std::array<std::vector<double>, 3> k_face_;         // diffusion K_f per face [kg/s]
     std::vector<double> sk_, mvdt_;                     // sum_f K_f and M V / dt per cell [kg/s]
