@@ -91,6 +91,18 @@ struct PressureOperator {
     std::vector<std::size_t> bound;  // block b is cells [bound[b], bound[b+1]), whole rows
     std::vector<double> diag, ox, oy, oz, inv_d, lx, ux;
     std::vector<double> r, z, p, q, part, zero_row;
+    // The rows of each block in wavefront order, for the forward and the backward sweep of the
+    // factor: groups of rows none of which depends on another of its group (a row's forward
+    // sweep needs the rows below it in j and k within the block, the backward sweep those
+    // above). The recursion along x is one multiply and one add per cell, a chain of ~7 cycles
+    // per cell when the rows go one after another; the rows of a group go in lockstep, so that
+    // their chains overlap. Each cell's arithmetic and the order of its operands are those of
+    // the row-by-row sweep, so the bits are too. Per sweep: rows (cell index of the row's first
+    // cell) in processing order, group boundaries into them, and each block's first group.
+    struct Sweep {
+        std::vector<std::size_t> rows, group, block;
+    };
+    Sweep fw, bw;
 
     void init(const std::array<int, 3>& nn) {
         n = nn;
@@ -106,6 +118,64 @@ struct PressureOperator {
             v->assign(nc, 0.0);
         zero_row.assign(sy, 0.0);
         part.assign(2 * nblocks, 0.0);
+        plan(fw, false);
+        plan(bw, true);
+    }
+    // Wavefront levels of the rows of every block: the level of a row is one more than the
+    // largest level of the rows it depends on (0 for none); the groups are the levels in order,
+    // each level's rows in storage order.
+    void plan(Sweep& sw, bool backward) {
+        sw.rows.clear();
+        sw.group.assign(1, 0);
+        sw.block.assign(1, 0);
+        for (std::size_t s = 0; s < nblocks; ++s) {
+            const std::size_t b = bound[s], e = bound[s + 1], nr = (e - b) / sy;
+            std::vector<std::size_t> level(nr, 0);
+            std::size_t top = 0;
+            for (std::size_t t = 0; t < nr; ++t) {
+                const std::size_t u = backward ? nr - 1 - t : t, row = b + u * sy;
+                const std::size_t j = (row / sy) % std::size_t(n[1]);
+                std::size_t lv = 0;
+                if (!backward) {
+                    if (j > 0 && row >= b + sy) lv = std::max(lv, level[u - 1] + 1);
+                    if (row >= b + sz) lv = std::max(lv, level[u - sz / sy] + 1);
+                } else {
+                    if (j + 1 < std::size_t(n[1]) && row + sy < e) lv = std::max(lv, level[u + 1] + 1);
+                    if (row + sz < e) lv = std::max(lv, level[u + sz / sy] + 1);
+                }
+                level[u] = lv;
+                top = std::max(top, lv);
+            }
+            for (std::size_t lv = 0; lv <= top; ++lv) {
+                for (std::size_t u = 0; u < nr; ++u)
+                    if (level[u] == lv)
+                        sw.rows.push_back(b + u * sy);
+                sw.group.push_back(sw.rows.size());
+            }
+            sw.block.push_back(sw.group.size() - 1);
+        }
+    }
+    // fn(rows, m) for the groups of block s in order, each cut into pieces of at most 8 rows.
+    template <class Fn>
+    static void for_groups(const Sweep& sw, std::size_t s, Fn&& fn) {
+        for (std::size_t g = sw.block[s]; g < sw.block[s + 1]; ++g)
+            for (std::size_t a = sw.group[g]; a < sw.group[g + 1]; a += 8)
+                fn(sw.rows.data() + a, std::min<std::size_t>(8, sw.group[g + 1] - a));
+    }
+    // Calls body.template operator()<G>() for G = m (1 <= m <= 8): the lockstep loops over a
+    // group's rows with a fixed count, so that the compiler keeps each row's chain in registers.
+    template <class Body>
+    static void with_count(std::size_t m, Body&& body) {
+        switch (m) {
+        case 1: body.template operator()<1>(); break;
+        case 2: body.template operator()<2>(); break;
+        case 3: body.template operator()<3>(); break;
+        case 4: body.template operator()<4>(); break;
+        case 5: body.template operator()<5>(); break;
+        case 6: body.template operator()<6>(); break;
+        case 7: body.template operator()<7>(); break;
+        default: body.template operator()<8>(); break;
+        }
     }
     template <class Fn> // fn(block, begin, end): one task per block
     void for_blocks(Fn&& fn) {
@@ -166,27 +236,42 @@ struct PressureOperator {
     // a^2 d_nb^-1); lx, ux: the x couplings scaled by inv_d, so that the triangular sweeps carry
     // one multiply-add along x from cell to cell.
     void factor(bool ic) {
-        for_blocks([&](std::size_t, std::size_t b, std::size_t e) {
-            for (std::size_t row = b; row < e; row += sy) {
-                const std::size_t j = (row / sy) % std::size_t(n[1]);
-                const bool jlo = j > 0 && row >= b + sy, klo = row >= b + sz;
-                for (std::size_t i = 0; i < sy; ++i) {
-                    const std::size_t c = row + i;
-                    double d = diag[c];
-                    if (ic) {
-                        if (i > 0) d -= ox[c - 1] * ox[c - 1] * inv_d[c - 1];
-                        if (jlo) d -= oy[c - sy] * oy[c - sy] * inv_d[c - sy];
-                        if (klo) d -= oz[c - sz] * oz[c - sz] * inv_d[c - sz];
-                    }
-                    inv_d[c] = 1.0 / d;
-                    lx[c] = i > 0 ? ox[c - 1] * inv_d[c] : 0.0;
+        for_blocks([&](std::size_t s, std::size_t b, std::size_t e) {
+            if (!ic) {
+                for (std::size_t c = b; c < e; ++c) {
+                    inv_d[c] = 1.0 / diag[c];
+                    lx[c] = c % sy > 0 ? ox[c - 1] * inv_d[c] : 0.0;
                     ux[c] = inv_d[c] * ox[c];
                 }
+                return;
             }
+            for_groups(fw, s, [&](const std::size_t* rows, std::size_t m) {
+                with_count(m, [&]<int G>() {
+                    bool jlo[G], klo[G];
+                    for (int g = 0; g < G; ++g) {
+                        const std::size_t row = rows[g];
+                        const std::size_t j = (row / sy) % std::size_t(n[1]);
+                        jlo[g] = j > 0 && row >= b + sy;
+                        klo[g] = row >= b + sz;
+                    }
+                    for (std::size_t i = 0; i < sy; ++i)
+                        for (int g = 0; g < G; ++g) {
+                            const std::size_t c = rows[g] + i;
+                            double d = diag[c];
+                            if (i > 0) d -= ox[c - 1] * ox[c - 1] * inv_d[c - 1];
+                            if (jlo[g]) d -= oy[c - sy] * oy[c - sy] * inv_d[c - sy];
+                            if (klo[g]) d -= oz[c - sz] * oz[c - sz] * inv_d[c - sz];
+                            inv_d[c] = 1.0 / d;
+                            lx[c] = i > 0 ? ox[c - 1] * inv_d[c] : 0.0;
+                            ux[c] = inv_d[c] * ox[c];
+                        }
+                });
+            });
+            (void)e;
         });
     }
     // z = M^-1 r on one block: (D~ - O_lower) D~^-1 (D~ - O_upper) z = r, or Jacobi.
-    void precondition(bool ic, std::size_t b, std::size_t e) noexcept {
+    void precondition(bool ic, std::size_t s, std::size_t b, std::size_t e) noexcept {
         double* __restrict Zv = z.data();
         const double* __restrict R = r.data();
         const double* __restrict I = inv_d.data();
@@ -201,35 +286,67 @@ struct PressureOperator {
         const double* __restrict UX = ux.data();
         const double* __restrict Z0 = zero_row.data();
         // Forward: z_c = I_c (r_c + oy z_{c-sy} + oz z_{c-sz}) + lx_c z_{c-1}; the j and k terms
-        // of a row first (independent, vectorisable), then the recursion along x.
-        for (std::size_t row = b; row < e; row += sy) {
-            const std::size_t j = (row / sy) % std::size_t(n[1]);
-            const bool jlo = j > 0 && row >= b + sy, klo = row >= b + sz;
-            const double* __restrict ym = jlo ? OY + row - sy : Z0;
-            const double* __restrict zym = jlo ? Zv + row - sy : Z0;
-            const double* __restrict zm = klo ? OZ + row - sz : Z0;
-            const double* __restrict zzm = klo ? Zv + row - sz : Z0;
-            double* __restrict zr = Zv + row;
-            for (std::size_t i = 0; i < sy; ++i)
-                zr[i] = (R[row + i] + ym[i] * zym[i] + zm[i] * zzm[i]) * I[row + i];
-            for (std::size_t i = 1; i < sy; ++i)
-                zr[i] += LX[row + i] * zr[i - 1];
-        }
+        // of a row first (independent, vectorisable), then the recursion along x, in lockstep
+        // over the rows of a wavefront group.
+        for_groups(fw, s, [&](const std::size_t* rows, std::size_t m) {
+            for (std::size_t g = 0; g < m; ++g) {
+                const std::size_t row = rows[g];
+                const std::size_t j = (row / sy) % std::size_t(n[1]);
+                const bool jlo = j > 0 && row >= b + sy, klo = row >= b + sz;
+                const double* __restrict ym = jlo ? OY + row - sy : Z0;
+                const double* __restrict zym = jlo ? Zv + row - sy : Z0;
+                const double* __restrict zm = klo ? OZ + row - sz : Z0;
+                const double* __restrict zzm = klo ? Zv + row - sz : Z0;
+                double* __restrict zr = Zv + row;
+                for (std::size_t i = 0; i < sy; ++i)
+                    zr[i] = (R[row + i] + ym[i] * zym[i] + zm[i] * zzm[i]) * I[row + i];
+            }
+            with_count(m, [&]<int G>() {
+                double* zr[G];
+                const double* lx_r[G];
+                double prev[G];
+                for (int g = 0; g < G; ++g) {
+                    zr[g] = Zv + rows[g];
+                    lx_r[g] = LX + rows[g];
+                    prev[g] = zr[g][0];
+                }
+                for (std::size_t i = 1; i < sy; ++i)
+                    for (int g = 0; g < G; ++g) {
+                        prev[g] = zr[g][i] + lx_r[g][i] * prev[g];
+                        zr[g][i] = prev[g];
+                    }
+            });
+        });
         // Backward: z_c += I_c (oy z_{c+sy} + oz z_{c+sz}) + ux_c z_{c+1}.
-        for (std::size_t row = e; row > b;) {
-            row -= sy;
-            const std::size_t j = (row / sy) % std::size_t(n[1]);
-            const bool jhi = j + 1 < std::size_t(n[1]) && row + sy < e, khi = row + sz < e;
-            const double* __restrict yp = jhi ? OY + row : Z0;
-            const double* __restrict zyp = jhi ? Zv + row + sy : Z0;
-            const double* __restrict zp = khi ? OZ + row : Z0;
-            const double* __restrict zzp = khi ? Zv + row + sz : Z0;
-            double* __restrict zr = Zv + row;
-            for (std::size_t i = 0; i < sy; ++i)
-                zr[i] += I[row + i] * (yp[i] * zyp[i] + zp[i] * zzp[i]);
-            for (std::size_t i = sy - 1; i-- > 0;)
-                zr[i] += UX[row + i] * zr[i + 1];
-        }
+        for_groups(bw, s, [&](const std::size_t* rows, std::size_t m) {
+            for (std::size_t g = 0; g < m; ++g) {
+                const std::size_t row = rows[g];
+                const std::size_t j = (row / sy) % std::size_t(n[1]);
+                const bool jhi = j + 1 < std::size_t(n[1]) && row + sy < e, khi = row + sz < e;
+                const double* __restrict yp = jhi ? OY + row : Z0;
+                const double* __restrict zyp = jhi ? Zv + row + sy : Z0;
+                const double* __restrict zp = khi ? OZ + row : Z0;
+                const double* __restrict zzp = khi ? Zv + row + sz : Z0;
+                double* __restrict zr = Zv + row;
+                for (std::size_t i = 0; i < sy; ++i)
+                    zr[i] += I[row + i] * (yp[i] * zyp[i] + zp[i] * zzp[i]);
+            }
+            with_count(m, [&]<int G>() {
+                double* zr[G];
+                const double* ux_r[G];
+                double next[G];
+                for (int g = 0; g < G; ++g) {
+                    zr[g] = Zv + rows[g];
+                    ux_r[g] = UX + rows[g];
+                    next[g] = zr[g][sy - 1];
+                }
+                for (std::size_t i = sy - 1; i-- > 0;)
+                    for (int g = 0; g < G; ++g) {
+                        next[g] = zr[g][i] + ux_r[g][i] * next[g];
+                        zr[g][i] = next[g];
+                    }
+            });
+        });
     }
     // Preconditioned CG from the guess in x, the loop of Eigen's ConjugateGradient (same stopping
     // rule |r| <= rel |b|), with q = A p carried by recurrence (q = A z + beta q) so that each
@@ -265,7 +382,7 @@ struct PressureOperator {
         if (rr >= threshold) {
             double rz = 0;
             for_blocks([&](std::size_t s, std::size_t lo, std::size_t hi) {
-                precondition(ic, lo, hi);
+                precondition(ic, s, lo, hi);
                 double a = 0;
                 for (std::size_t c = lo; c < hi; ++c)
                     a += r[c] * z[c];
@@ -304,7 +421,7 @@ struct PressureOperator {
                             a += R[c] * R[c];
                         }
                     }
-                    precondition(ic, lo, hi);
+                    precondition(ic, s, lo, hi);
                     for (std::size_t c = lo; c < hi; ++c)
                         g += r[c] * z[c];
                     part[2 * std::size_t(s)] = a;
@@ -501,8 +618,15 @@ void health_check(const std::array<std::vector<double>, 3>& plane_courant,
         }
     stats.max_courant = nan_u ? std::numeric_limits<double>::quiet_NaN() : courant;
     const auto& h = grid.h;
+    // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on the chain of
+    // operator+ once it is inlined here.
     auto where = [](const std::array<int, 3>& f) {
-        return "(" + std::to_string(f[0]) + ", " + std::to_string(f[1]) + ", " + std::to_string(f[2]) + ")";
+        std::string w = "(";
+        for (int e = 0; e < 3; ++e) {
+            w += std::to_string(f[std::size_t(e)]);
+            w += e < 2 ? ", " : ")";
+        }
+        return w;
     };
     if (nan_u || !(courant <= par.max_courant)) {
         // The first non-finite face, else the face with the largest Courant number.
