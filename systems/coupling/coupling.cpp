@@ -20,6 +20,43 @@ MappingScheme mapping_scheme(const std::string& name) {
     throw ConfigError("coupling.mapping", name, "one of {" + names[0] + ", " + names[1] + "}");
 }
 
+namespace {
+// The per-axis trilinear weight of a cell for the picks of map_particles_to_cells' gather.
+template <int T>
+[[gnu::always_inline]] inline double weight(double p) noexcept {
+    if constexpr (T == 0)
+        return p;
+    else if constexpr (T == 1)
+        return 1.0 - p;
+    else
+        return (1.0 - p) + p;
+}
+
+// run.template operator()<t0, t1, t2>() for picks in {0, 1, 2}.
+template <class Run>
+void dispatch_picks(int t0, int t1, int t2, Run&& run) {
+    auto in1 = [&]<int A>() {
+        auto in2 = [&]<int B>() {
+            switch (t2) {
+            case 0: run.template operator()<A, B, 0>(); break;
+            case 1: run.template operator()<A, B, 1>(); break;
+            default: run.template operator()<A, B, 2>(); break;
+            }
+        };
+        switch (t1) {
+        case 0: in2.template operator()<0>(); break;
+        case 1: in2.template operator()<1>(); break;
+        default: in2.template operator()<2>(); break;
+        }
+    };
+    switch (t0) {
+    case 0: in1.template operator()<0>(); break;
+    case 1: in1.template operator()<1>(); break;
+    default: in1.template operator()<2>(); break;
+    }
+}
+} // namespace
+
 bool map_particles_to_cells(const Grid& g, const MappingInput& in, const MappingOutput& out,
                             PorosityLimits& lim) {
     MappingWorkspace ws;
@@ -100,40 +137,46 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                 // the order of the 8-corner loop; a particle's x weight is that of its half.
                 // Per axis, the weight of this cell in a stencil of base b is
                 //   we = t0 (1 - p) + t1 p,  t0 = [clamp(b) == i],  t1 = [clamp(b + 1) == i],
-                // with t0, t1 as 0 or 1: the same bits as adding (1 - p) and p to 0 when they
-                // apply, and no branch in the particle loop.
+                // and t0, t1 are never both 0: we is p (t0 = 0), 1 - p (t1 = 0) or, where the
+                // stencil is clamped at the domain's edge, (1 - p) + p, the same bits as adding
+                // (1 - p) and p to 0 when they apply. Which one is fixed per bin (per half in x),
+                // so it is picked once per run, not per particle: Pick 0: p, 1: 1 - p, 2: the sum.
+                auto pick_of = [&](int e, int be) {
+                    const bool t0 = std::clamp(be, 0, g.n[e] - 1) == ci[e];
+                    const bool t1 = std::clamp(be + 1, 0, g.n[e] - 1) == ci[e];
+                    return !t0 ? 0 : !t1 ? 1 : 2;
+                };
                 for (int oyz = 0; oyz < 4; ++oyz) {
-                    double A[3][2], B[3][2]; // [axis][half]: the factors t0 and t1
                     int bq[3];
-                    for (int e = 0; e < 3; ++e) {
-                        const int o = e == 0 ? 0 : (oyz >> (e - 1)) & 1;
-                        bq[e] = ci[e] - 1 + o;
-                        for (int hx = 0; hx < 2; ++hx) {
-                            const int be = bq[e] + (e == 0 ? hx : 0);
-                            A[e][hx] = std::clamp(be, 0, g.n[e] - 1) == ci[e] ? 1.0 : 0.0;
-                            B[e][hx] = std::clamp(be + 1, 0, g.n[e] - 1) == ci[e] ? 1.0 : 0.0;
-                        }
-                    }
+                    for (int e = 0; e < 3; ++e)
+                        bq[e] = ci[e] - 1 + (e == 0 ? 0 : (oyz >> (e - 1)) & 1);
+                    const int t1 = pick_of(1, bq[1]), t2 = pick_of(2, bq[2]);
                     const std::size_t q = (bq[0] + 1) + std::size_t(nb[0]) * ((bq[1] + 1) + std::size_t(nb[1]) * (bq[2] + 1));
-                    const std::uint32_t mid = start[q + 1], last = start[q + 2];
-                    for (std::uint32_t r = start[q]; r < last; ++r) {
-                        const double* __restrict p = S + ncol * r;
-                        const int hx = r < mid ? 0 : 1;
-                        const double w0 = A[0][hx] * (1.0 - p[0]) + B[0][hx] * p[0];
-                        const double w1 = A[1][0] * (1.0 - p[1]) + B[1][0] * p[1];
-                        const double w2 = A[2][0] * (1.0 - p[2]) + B[2][0] * p[2];
-                        const double w = (w0 * w1) * w2;
-                        const Pair wp = {w, w};
-                        if (drag) {
-                            Pair vk, fxy;
-                            std::memcpy(&vk, p + 3, sizeof vk);
-                            std::memcpy(&fxy, p + 5, sizeof fxy);
-                            acc_vk += wp * vk;
-                            acc_f += wp * fxy;
-                            fz += w * p[7];
-                        } else {
-                            acc_vk[0] += w * p[3];
-                        }
+                    for (int hx = 0; hx < 2; ++hx) {
+                        const int t0 = pick_of(0, bq[0] + hx);
+                        const std::uint32_t r0 = start[q + std::size_t(hx)], r1 = start[q + std::size_t(hx) + 1];
+                        // The run with its three picks fixed: the compiler sees constants.
+                        auto run = [&]<int T0, int T1, int T2>() {
+                            for (std::uint32_t r = r0; r < r1; ++r) {
+                                const double* __restrict p = S + ncol * r;
+                                const double w0 = weight<T0>(p[0]);
+                                const double w1 = weight<T1>(p[1]);
+                                const double w2 = weight<T2>(p[2]);
+                                const double w = (w0 * w1) * w2;
+                                const Pair wp = {w, w};
+                                if (drag) {
+                                    Pair vk, fxy;
+                                    std::memcpy(&vk, p + 3, sizeof vk);
+                                    std::memcpy(&fxy, p + 5, sizeof fxy);
+                                    acc_vk += wp * vk;
+                                    acc_f += wp * fxy;
+                                    fz += w * p[7];
+                                } else {
+                                    acc_vk[0] += w * p[3];
+                                }
+                            }
+                        };
+                        dispatch_picks(t0, t1, t2, run);
                     }
                 }
                 phi[c] = acc_vk[0] * inv_v;
