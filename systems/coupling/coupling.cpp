@@ -2,6 +2,7 @@
 #include "systems/coupling/coupling.hpp"
 
 #include "engine/errors.hpp"
+#include "systems/coupling/drag_avx512.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -74,7 +75,12 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     ws.order.resize(in.n);
     ws.start.assign(nbins + 1, 0);
     std::uint32_t* __restrict bin = ws.bin.data();
+    // Trilinear bins eight at a time with AVX-512 where the drag loop runs so (the same
+    // arithmetic as Stencil::at, drag_avx512.hpp), the rest one at a time.
+    const bool vector_bins = in.scheme == MappingScheme::trilinear && simd::drag_kernel() == fb::simd::Kernel::avx512;
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
+        if (vector_bins)
+            b = simd::stencil_bins_avx512(g, in.x, bin, b, e);
         for (std::size_t a = b; a < e; ++a) {
             const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
             bin[a] = std::uint32_t((s.b[0] + 1) + std::size_t(nb[0]) * ((s.b[1] + 1) + std::size_t(nb[1]) * (s.b[2] + 1)));

@@ -17,6 +17,7 @@
 #include "engine/simd_kernel.hpp"
 
 #include <cstddef>
+#include <cstdint>
 
 namespace fb::coupling::simd {
 
@@ -48,5 +49,13 @@ struct DragArrays {
 [[nodiscard]] std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const LawLanes& law,
                                            bool first, double inv_n, std::size_t begin,
                                            std::size_t end);
+
+// The counting-sort key of map_particles_to_cells for particles [begin, begin + 8 m): the bin
+// (b_x + 1) + (n_x + 1) ((b_y + 1) + (n_y + 1) (b_z + 1)) of each trilinear stencil's base cell,
+// from the same per-axis arithmetic as Stencil::at (so the same bins); returns the first
+// particle not done. (0.26 ms of the porosity map's 2.2 ms per gas step on the 6 cm B bed.)
+[[nodiscard]] std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3],
+                                              std::uint32_t* bin, std::size_t begin,
+                                              std::size_t end);
 
 } // namespace fb::coupling::simd

@@ -5,6 +5,8 @@
 #include <tbb/global_control.h>
 
 #include <cstring>
+#include <limits>
+#include <utility>
 #include <random>
 #include <vector>
 
@@ -118,4 +120,60 @@ TEST_CASE("AVX-512 and scalar drag loops agree bit for bit for every law") {
         CHECK(same_bits(a.km, b.km));
     }
     coupling::simd::set_drag_kernel(before);
+}
+
+// Why: the porosity map's sort key (drag_avx512.hpp, stencil_bins_avx512) must be Stencil::at's
+// bin for every particle, inside, outside on every side, on cell centres and faces, and at a
+// non-finite position (-0.5 per axis, the low corner): a wrong bin puts a particle's volume in
+// the wrong cells or changes the order of the sums, and then the porosity differs in its bits.
+TEST_CASE("AVX-512 and scalar porosity mapping agree bit for bit") {
+    if (!simd::avx512_supported()) {
+        MESSAGE("this CPU has no AVX-512: only the scalar mapping exists here");
+        return;
+    }
+    const simd::Kernel before = coupling::simd::drag_kernel();
+    const Grid g = gas_test::make_grid({7, 3, 9}, {1.1e-3, 0.9e-3, 1.3e-3});
+    const std::size_t n = 5003, nc = g.cells();
+    std::vector<double> x[3], d(n), f[3], k(n);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> D(4e-4, 6e-4), F(-1e-6, 1e-6);
+    for (int e = 0; e < 3; ++e) {
+        const double L = g.n[e] * g.h[e];
+        std::uniform_real_distribution<double> X(-0.1 * L, 1.1 * L);
+        for (std::size_t a = 0; a < n; ++a) {
+            double v = X(rng);
+            if (a % 7 == 0)
+                v = (double(a % std::size_t(g.n[e])) + 0.5) * g.h[e];
+            if (a % 11 == 0)
+                v = double(a % std::size_t(g.n[e] + 1)) * g.h[e];
+            x[e].push_back(v);
+            f[e].push_back(F(rng));
+        }
+    }
+    for (std::size_t a = 0; a < n; ++a) {
+        d[a] = 0.3 * D(rng); // small spheres: no cell overfills, the clamp stays out of it
+        k[a] = 1e-5 * (1 + 1e5 * F(rng));
+    }
+    x[1][13] = std::numeric_limits<double>::quiet_NaN();
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    auto map = [&](simd::Kernel kernel) {
+        coupling::simd::set_drag_kernel(kernel);
+        std::vector<double> eps(nc), fo[3], ko(nc);
+        for (auto& v : fo)
+            v.assign(nc, 0.0);
+        coupling::PorosityLimits lim;
+        coupling::MappingWorkspace ws;
+        coupling::map_particles_to_cells(
+            g, {{x[0].data(), x[1].data(), x[2].data()}, d.data(), {f[0].data(), f[1].data(), f[2].data()}, k.data(), n},
+            {eps.data(), {fo[0].data(), fo[1].data(), fo[2].data()}, ko.data()}, lim, ws);
+        return std::pair{ws.bin, ws.sorted};
+    };
+    const auto a = map(simd::Kernel::scalar);
+    const auto b = map(simd::Kernel::avx512);
+    coupling::simd::set_drag_kernel(before);
+    CHECK(a.first == b.first);
+    CHECK(same_bits(a.second, b.second));
+    // The NaN particle's bin is the low corner's (base -1 on the axis of the NaN, as Stencil::at).
+    const coupling::Stencil s = coupling::Stencil::at(g, x[0][13], x[1][13], x[2][13]);
+    CHECK(s.b[1] == -1);
 }
