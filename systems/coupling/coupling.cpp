@@ -75,15 +75,22 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     ws.order.resize(in.n);
     ws.start.assign(nbins + 1, 0);
     std::uint32_t* __restrict bin = ws.bin.data();
-    // Trilinear bins eight at a time with AVX-512 where the drag loop runs so (the same
-    // arithmetic as Stencil::at, drag_avx512.hpp), the rest one at a time.
+    // Trilinear stencils eight at a time with AVX-512 where the drag loop runs so (the same
+    // arithmetic as Stencil::at, drag_avx512.hpp), keeping their weights for the sorted copy
+    // below; the rest one at a time (and the baseline loop evaluates the stencil again there).
     const bool vector_bins = in.scheme == MappingScheme::trilinear && simd::drag_kernel() == fb::simd::Kernel::avx512;
+    for (auto& v : ws.f)
+        v.resize(vector_bins ? in.n : 0);
+    double* const wf[3] = {ws.f[0].data(), ws.f[1].data(), ws.f[2].data()};
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
         if (vector_bins)
-            b = simd::stencil_bins_avx512(g, in.x, bin, b, e);
+            b = simd::stencil_bins_avx512(g, in.x, bin, wf, b, e);
         for (std::size_t a = b; a < e; ++a) {
             const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
             bin[a] = std::uint32_t((s.b[0] + 1) + std::size_t(nb[0]) * ((s.b[1] + 1) + std::size_t(nb[1]) * (s.b[2] + 1)));
+            if (vector_bins)
+                for (int k = 0; k < 3; ++k)
+                    wf[k][a] = s.f[std::size_t(k)];
         }
     });
     lim.non_finite = 0;
@@ -105,11 +112,17 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     parallel_for_blocks(in.n, [&](std::size_t b, std::size_t e) {
         for (std::size_t r = b; r < e; ++r) {
             const std::uint32_t a = order[r];
-            const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
             double* __restrict o = S + ncol * r;
-            o[0] = s.f[0];
-            o[1] = s.f[1];
-            o[2] = s.f[2];
+            if (vector_bins) {
+                o[0] = wf[0][a];
+                o[1] = wf[1][a];
+                o[2] = wf[2][a];
+            } else {
+                const Stencil s = Stencil::at(g, in.x[0][a], in.x[1][a], in.x[2][a], in.scheme);
+                o[0] = s.f[0];
+                o[1] = s.f[1];
+                o[2] = s.f[2];
+            }
             const double d = in.d[a];
             o[3] = (std::numbers::pi / 6.0) * d * d * d; // V_a, once per particle
             if (drag) {

@@ -159,6 +159,7 @@ struct MappingOutput {
 struct MappingWorkspace {
     std::vector<std::uint32_t> bin, start, fill, order;
     std::vector<double> sorted; // per particle in bin order: f[3], d (and K, F[3] with drag)
+    std::array<std::vector<double>, 3> f; // the stencil weights per particle (vector loop only)
     std::vector<double> phi, ex, nn, next;
 };
 

@@ -188,15 +188,18 @@ FB_AVX512 std::size_t drag_rows_avx512(const DragArrays& a, const Grid& g, const
 }
 
 FB_AVX512 std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3],
-                                          std::uint32_t* bin, std::size_t begin, std::size_t end) {
+                                          std::uint32_t* bin, double* const f_out[3],
+                                          std::size_t begin, std::size_t end) {
     const __m256i one = _mm256_set1_epi32(1);
     const __m256i nb0 = _mm256_set1_epi32(g.n[0] + 1), nb1 = _mm256_set1_epi32(g.n[1] + 1);
     std::size_t i = begin;
     for (; i + lanes <= end; i += lanes) {
         __m256i b[3];
         __m512d f[3];
-        for (int e = 0; e < 3; ++e)
+        for (int e = 0; e < 3; ++e) {
             axis(_mm512_loadu_pd(x[e] + i), g.lo[e], g.h[e], g.n[e], b[e], f[e]);
+            _mm512_storeu_pd(f_out[e] + i, f[e]);
+        }
         // The scalar key in size_t, reduced mod 2^32: the same as these 32-bit products.
         const __m256i k = _mm256_add_epi32(
             _mm256_add_epi32(b[0], one),
@@ -210,7 +213,7 @@ FB_AVX512 std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3
 #else
 
 std::size_t stencil_bins_avx512(const Grid&, const double* const*, std::uint32_t*,
-                                std::size_t begin, std::size_t) {
+                                double* const*, std::size_t begin, std::size_t) {
     return begin; // never chosen: avx512_supported() is false
 }
 

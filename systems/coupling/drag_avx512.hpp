@@ -52,10 +52,11 @@ struct DragArrays {
 
 // The counting-sort key of map_particles_to_cells for particles [begin, begin + 8 m): the bin
 // (b_x + 1) + (n_x + 1) ((b_y + 1) + (n_y + 1) (b_z + 1)) of each trilinear stencil's base cell,
-// from the same per-axis arithmetic as Stencil::at (so the same bins); returns the first
-// particle not done. (0.26 ms of the porosity map's 2.2 ms per gas step on the 6 cm B bed.)
+// and its weights f[e][a], from the same per-axis arithmetic as Stencil::at (so the same bits);
+// returns the first particle not done. (The bins were 0.26 ms of the porosity map's 2.2 ms per
+// gas step on the 6 cm B bed, and the weights' second evaluation in the sorted copy 0.2 ms.)
 [[nodiscard]] std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3],
-                                              std::uint32_t* bin, std::size_t begin,
-                                              std::size_t end);
+                                              std::uint32_t* bin, double* const f[3],
+                                              std::size_t begin, std::size_t end);
 
 } // namespace fb::coupling::simd
