@@ -4,9 +4,14 @@
 #include "engine/errors.hpp"
 #include "systems/coupling/drag_avx512.hpp"
 
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <utility>
 
 namespace fb::coupling {
 
@@ -70,7 +75,7 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
     const std::array<int, 3> nb{g.n[0] + 1, g.n[1] + 1, g.n[2] + 1}; // bins: base b in [-1, n-1]
     const std::size_t nbins = std::size_t(nb[0]) * nb[1] * nb[2];
     const bool drag = in.coef != nullptr;
-    // Stable counting sort of the particles by stencil base (the count serial: O(N), one int each).
+    // Stable counting sort of the particles by stencil base.
     ws.bin.resize(in.n);
     ws.order.resize(in.n);
     ws.start.assign(nbins + 1, 0);
@@ -93,17 +98,72 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                     wf[k][a] = s.f[std::size_t(k)];
         }
     });
+    // The stable order by bin, in `parts` contiguous pieces of the particles at once: each
+    // piece counts its particles per bin; then, bin by bin, each piece's first slot is the bin's
+    // start plus the counts of the pieces before it; then each piece places its particles in its
+    // slots in order. The stable order is unique, so it is the same for any number of pieces
+    // (the serial count and placement this replaced were ~0.24 ms per gas step on the 6 cm B bed,
+    // one core working). One piece per thread: each piece's counts are a pass over all bins, so
+    // more pieces than threads cost more than they split (6 pieces on 2 threads were slower).
+    const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
+    const std::size_t parts = std::clamp<std::size_t>(in.n / 16384, 1, std::min<std::size_t>(threads, 8));
+    ws.count.resize(parts);
+    std::array<std::size_t, 8> non_finite{};
+    auto piece = [&](std::size_t p) { return std::pair{in.n * p / parts, in.n * (p + 1) / parts}; };
+    parallel_for_blocks(parts, [&](std::size_t pb, std::size_t pe) {
+        for (std::size_t p = pb; p < pe; ++p) {
+            auto& cnt = ws.count[p];
+            cnt.assign(nbins, 0);
+            const auto [a0, a1] = piece(p);
+            std::size_t bad = 0;
+            for (std::size_t a = a0; a < a1; ++a) {
+                ++cnt[bin[a]];
+                bad += !(std::isfinite(in.x[0][a]) && std::isfinite(in.x[1][a]) && std::isfinite(in.x[2][a]));
+            }
+            non_finite[p] = bad;
+        }
+    }, 1);
     lim.non_finite = 0;
-    for (std::size_t a = 0; a < in.n; ++a) {
-        ++ws.start[bin[a] + 1];
-        if (!(std::isfinite(in.x[0][a]) && std::isfinite(in.x[1][a]) && std::isfinite(in.x[2][a])))
-            ++lim.non_finite;
-    }
-    for (std::size_t q = 0; q < nbins; ++q)
-        ws.start[q + 1] += ws.start[q];
-    ws.fill.assign(ws.start.begin(), ws.start.end() - 1);
-    for (std::size_t a = 0; a < in.n; ++a)
-        ws.order[ws.fill[bin[a]]++] = std::uint32_t(a);
+    for (std::size_t p = 0; p < parts; ++p)
+        lim.non_finite += non_finite[p];
+    // Bin starts by a two-level prefix sum over fixed ranges of bins (integers: exact in any
+    // order), the pieces' counts turned into their first slots in place.
+    constexpr std::size_t range = 4096;
+    const std::size_t nranges = (nbins + range - 1) / range;
+    ws.fill.assign(nranges + 1, 0);
+    parallel_for_blocks(nranges, [&](std::size_t rb, std::size_t re) {
+        for (std::size_t r = rb; r < re; ++r) {
+            std::uint32_t t = 0;
+            for (std::size_t q = r * range; q < std::min(nbins, (r + 1) * range); ++q)
+                for (std::size_t p = 0; p < parts; ++p)
+                    t += ws.count[p][q];
+            ws.fill[r + 1] = t;
+        }
+    }, 1);
+    for (std::size_t r = 0; r < nranges; ++r)
+        ws.fill[r + 1] += ws.fill[r];
+    parallel_for_blocks(nranges, [&](std::size_t rb, std::size_t re) {
+        for (std::size_t r = rb; r < re; ++r) {
+            std::uint32_t run = ws.fill[r];
+            for (std::size_t q = r * range; q < std::min(nbins, (r + 1) * range); ++q) {
+                ws.start[q] = run;
+                for (std::size_t p = 0; p < parts; ++p) {
+                    const std::uint32_t c = ws.count[p][q];
+                    ws.count[p][q] = run;
+                    run += c;
+                }
+            }
+        }
+    }, 1);
+    ws.start[nbins] = std::uint32_t(in.n);
+    parallel_for_blocks(parts, [&](std::size_t pb, std::size_t pe) {
+        for (std::size_t p = pb; p < pe; ++p) {
+            std::uint32_t* __restrict slot = ws.count[p].data();
+            const auto [a0, a1] = piece(p);
+            for (std::size_t a = a0; a < a1; ++a)
+                ws.order[slot[bin[a]]++] = std::uint32_t(a);
+        }
+    }, 1);
     // The particles' weights and data in bin order (contiguous for the gather below).
     const std::size_t ncol = drag ? 8 : 4;
     ws.sorted.resize(ncol * in.n);

@@ -158,6 +158,7 @@ struct MappingOutput {
 // Scratch of the mapping, kept between calls so that a gas step allocates nothing.
 struct MappingWorkspace {
     std::vector<std::uint32_t> bin, start, fill, order;
+    std::vector<std::vector<std::uint32_t>> count; // per piece of the particles, per bin
     std::vector<double> sorted; // per particle in bin order: f[3], d (and K, F[3] with drag)
     std::array<std::vector<double>, 3> f; // the stencil weights per particle (vector loop only)
     std::vector<double> phi, ex, nn, next;

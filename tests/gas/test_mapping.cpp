@@ -241,3 +241,39 @@ TEST_CASE("centroid mapping: each particle in the cell that holds its centre") {
     CHECK(s.weight(g, {3, 1, 4}) == 0.0);
     CHECK_THROWS_AS((void)coupling::mapping_scheme("nearest"), ConfigError);
 }
+
+// Why: the mapping sorts the particles by stencil base in pieces (several above 16384
+// particles); the sums it gathers are in that order, so the order must be the one stable
+// order by bin whatever the pieces: every particle once, bins ascending, and within a bin the
+// particles in their own order, with each bin's start where its particles begin.
+TEST_CASE("porosity mapping sorts the particles stably by stencil base") {
+    const Grid g = gas_test::make_grid({9, 4, 11}, {1e-3, 1e-3, 1e-3});
+    const Bed b = random_bed(g, 70001, 1e-4, 11);
+    Out o(g.cells());
+    coupling::PorosityLimits lim;
+    coupling::MappingWorkspace ws;
+    REQUIRE(coupling::map_particles_to_cells(g, b.in(), o.out(), lim, ws));
+    const std::size_t n = b.n();
+    REQUIRE(ws.order.size() == n);
+    std::vector<char> seen(n, 0);
+    bool stable = true, once = true;
+    for (std::size_t r = 0; r < n; ++r) {
+        const std::uint32_t a = ws.order[r];
+        once = once && a < n && !seen[a];
+        if (a < n)
+            seen[a] = 1;
+        if (r > 0) {
+            const std::uint32_t p = ws.order[r - 1];
+            stable = stable && (ws.bin[p] < ws.bin[a] || (ws.bin[p] == ws.bin[a] && p < a));
+        }
+    }
+    CHECK(once);
+    CHECK(stable);
+    bool starts = true;
+    for (std::size_t r = 0; r < n; ++r) {
+        const std::uint32_t q = ws.bin[ws.order[r]];
+        starts = starts && ws.start[q] <= r && r < ws.start[q + 1];
+    }
+    CHECK(starts);
+    CHECK(ws.start.back() == n);
+}
