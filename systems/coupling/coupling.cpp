@@ -229,11 +229,16 @@ bool map_particles_to_cells(const Grid& g, const MappingInput& in, const Mapping
                     int bq[3];
                     for (int e = 0; e < 3; ++e)
                         bq[e] = ci[e] - 1 + (e == 0 ? 0 : (oyz >> (e - 1)) & 1);
-                    const int t1 = pick_of(1, bq[1]), t2 = pick_of(2, bq[2]);
                     const std::size_t q = (bq[0] + 1) + std::size_t(nb[0]) * ((bq[1] + 1) + std::size_t(nb[1]) * (bq[2] + 1));
+                    // No particle in either bin: nothing to add (most cells of the freeboard).
+                    if (start[q] == start[q + 2])
+                        continue;
+                    const int t1 = pick_of(1, bq[1]), t2 = pick_of(2, bq[2]);
                     for (int hx = 0; hx < 2; ++hx) {
-                        const int t0 = pick_of(0, bq[0] + hx);
                         const std::uint32_t r0 = start[q + std::size_t(hx)], r1 = start[q + std::size_t(hx) + 1];
+                        if (r0 == r1)
+                            continue;
+                        const int t0 = pick_of(0, bq[0] + hx);
                         // The run with its three picks fixed: the compiler sees constants.
                         auto run = [&]<int T0, int T1, int T2>() {
                             for (std::uint32_t r = r0; r < r1; ++r) {

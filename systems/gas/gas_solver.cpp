@@ -769,15 +769,16 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 }
             }
         }, 1);
+        // Nine fills of similar size (30-50 us each on the 6 cm B grid), so that two threads
+        // share them evenly (the three flux fills as one task left one thread ~0.1 ms alone).
         tbb::parallel_invoke([&] { Impl::fill_copy_ghosts(m.er, CL); },
                              [&] { Impl::fill_copy_ghosts(m.emu, CL); },
                              [&] { Impl::fill_copy_ghosts(m.divu, CL); },
                              [&] { m.fill_velocity_ghosts(0); }, [&] { m.fill_velocity_ghosts(1); },
                              [&] { m.fill_velocity_ghosts(2); },
-                             [&] {
-                                 for (int d = 0; d < 3; ++d)
-                                     Impl::fill_copy_ghosts(m.fp[d], m.fl[d]);
-                             });
+                             [&] { Impl::fill_copy_ghosts(m.fp[0], m.fl[0]); },
+                             [&] { Impl::fill_copy_ghosts(m.fp[1], m.fl[1]); },
+                             [&] { Impl::fill_copy_ghosts(m.fp[2], m.fl[2]); });
     }
 
     // Share of a cell's drag reaction that goes to its lower / upper face in d: half each, or all
