@@ -5,8 +5,9 @@
 // changes a result: it is a speed switch, made once per process and per family of loops by an
 // environment variable with the values
 //   auto (default: avx512 where the CPU and OS have AVX-512 F, VL, BW and DQ) | scalar | avx512
-// (FLUIDBED_CONTACT_KERNEL for the DEM contact loops, FLUIDBED_DRAG_KERNEL for the drag loop,
-// FLUIDBED_GAS_KERNEL for the gas step's momentum predictor).
+// (FLUIDBED_CONTACT_KERNEL for the DEM contact loops, FLUIDBED_DRAG_KERNEL for the drag loop and
+// the porosity map's stencil pass, FLUIDBED_GAS_KERNEL for the gas step's momentum predictor,
+// FLUIDBED_SPECIES_KERNEL for the species transport's face fluxes).
 // The binary is built for baseline x86-64; only the functions of the *_avx512.cpp files use
 // AVX-512, and only after the CPU check.
 #include <atomic>

@@ -5,6 +5,7 @@
 #include "systems/coupling/drag_avx512.hpp"
 #include "systems/dem/contacts_avx512.hpp"
 #include "systems/gas/predictor_row.hpp"
+#include "systems/species/face_row.hpp"
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -87,15 +88,17 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
     const auto timings = sim->schedule().timings();
-    // The contact, drag and gas predictor loops this process uses (FLUIDBED_CONTACT_KERNEL,
-    // FLUIDBED_DRAG_KERNEL, FLUIDBED_GAS_KERNEL; same results, other speed).
+    // The contact, drag, gas predictor and species loops this process uses
+    // (FLUIDBED_CONTACT_KERNEL, FLUIDBED_DRAG_KERNEL, FLUIDBED_GAS_KERNEL,
+    // FLUIDBED_SPECIES_KERNEL; same results, other speed).
     const std::string kernel(fb::simd::kernel_name(dem::simd::contact_kernel()));
     const std::string drag_kernel(fb::simd::kernel_name(coupling::simd::drag_kernel()));
     const std::string gas_kernel(fb::simd::kernel_name(gas::gas_kernel()));
+    const std::string species_kernel(fb::simd::kernel_name(species::species_kernel()));
     std::printf("scenario %s | commit %s | threads %d | particles %zu | cells %zu | %s | "
-                "contact kernel %s | drag kernel %s | gas kernel %s\n",
+                "contact kernel %s | drag kernel %s | gas kernel %s | species kernel %s\n",
                 name.c_str(), FB_GIT_COMMIT, threads, np, nc, cpu_model().c_str(), kernel.c_str(),
-                drag_kernel.c_str(), gas_kernel.c_str());
+                drag_kernel.c_str(), gas_kernel.c_str(), species_kernel.c_str());
     std::printf("%-40s %10s %12s %12s %8s\n", "system", "calls", "total [s]", "mean [us]",
                 "share");
     for (const auto& t : timings) {
@@ -155,6 +158,7 @@ int run_bench(const std::string& name, const ParamSources& src, const BenchOptio
     j["contact_kernel"] = kernel;
     j["drag_kernel"] = drag_kernel;
     j["gas_kernel"] = gas_kernel;
+    j["species_kernel"] = species_kernel;
     if (dem)
         j["neighbor_list"] = {{"rebuilds", rebuilds},
                               {"entries_per_particle", entries},

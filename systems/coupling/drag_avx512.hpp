@@ -13,6 +13,7 @@
 // so the forces, means and coefficients are bit-identical to the scalar loop's
 // (tests/gas/test_mapping.cpp checks it for every law). Chosen once per process:
 //   FLUIDBED_DRAG_KERNEL = auto (default) | scalar | avx512        (engine/simd_kernel.hpp)
+// (the same switch chooses the porosity map's stencil pass, stencil_bins_avx512 below).
 #include "components/grid.hpp"
 #include "engine/simd_kernel.hpp"
 

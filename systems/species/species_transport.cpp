@@ -1,6 +1,7 @@
 #include "systems/species/species_transport.hpp"
 
 #include "engine/parallel.hpp"
+#include "systems/species/face_row.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -126,9 +127,18 @@ void face_fluxes_axis(const Grid& g, int d, const double* flux, int nt, const Fr
     const std::size_t nf = g.faces(d);
     std::array<std::size_t, 3> m{nx, ny, nz};
     m[d] += 1;
-    const std::size_t rows = m[1] * m[2];
+    const std::size_t nrows = m[1] * m[2];
+    // One transported species: the interior faces by rows (face_row.hpp), vectorised where the
+    // CPU has AVX-512; several: face by face.
+    const bool vector_rows = species_kernel() == simd::Kernel::avx512;
+    auto rows = [&](const FaceRow& r, std::size_t n) {
+        if (vector_rows)
+            face_row_avx512(Average, r, n);
+        else
+            face_row<Average>(r, n);
+    };
     parallel_for_blocks(
-        rows,
+        nrows,
         [&](std::size_t rb, std::size_t re) {
             std::array<double, max_transported> gf{};
             for (std::size_t row = rb; row < re; ++row) {
@@ -139,10 +149,23 @@ void face_fluxes_axis(const Grid& g, int d, const double* flux, int nt, const Fr
                     const std::size_t t = c1 + ny * c2;
                     boundary_face<NT>(flux[fb], true, inlet_lo[t], y, nt, cb, gf.data());
                     store<NT, Average>(gf.data(), nt, out, nf, fb);
-                    for (std::size_t i = 1; i < nx; ++i) {
-                        interior_face<NT>(flux[fb + i], y, nt, cb + i - 1, cb + i, 1, i >= 2,
-                                          i + 2 <= nx, gf.data());
-                        store<NT, Average>(gf.data(), nt, out, nf, fb + i);
+                    if (NT == 1) {
+                        // Runs of faces i in [1, nx) with the same far-cell flags (i >= 2,
+                        // i + 2 <= nx): [1], [2, nx - 2], [nx - 1] on a row of 4 or more.
+                        for (std::size_t i = 1; i < nx;) {
+                            const bool lo = i >= 2, hi = i + 2 <= nx;
+                            std::size_t e = i + 1;
+                            while (e < nx && (e >= 2) == lo && (e + 2 <= nx) == hi)
+                                ++e;
+                            rows(FaceRow{flux + fb + i, y[0] + cb + i - 1, out + fb + i, 1, lo, hi}, e - i);
+                            i = e;
+                        }
+                    } else {
+                        for (std::size_t i = 1; i < nx; ++i) {
+                            interior_face<NT>(flux[fb + i], y, nt, cb + i - 1, cb + i, 1, i >= 2,
+                                              i + 2 <= nx, gf.data());
+                            store<NT, Average>(gf.data(), nt, out, nf, fb + i);
+                        }
                     }
                     boundary_face<NT>(flux[fb + nx], false, inlet_hi[t], y, nt, cb + nx - 1,
                                       gf.data());
@@ -165,6 +188,10 @@ void face_fluxes_axis(const Grid& g, int d, const double* flux, int nt, const Fr
                     continue;
                 }
                 const bool hu_pos = a >= 2, hu_neg = a + 2 <= nd;
+                if (NT == 1) {
+                    rows(FaceRow{flux + fb, y[0] + cb - cs, out + fb, std::ptrdiff_t(cs), hu_pos, hu_neg}, nx);
+                    continue;
+                }
                 for (std::size_t i = 0; i < nx; ++i) {
                     interior_face<NT>(flux[fb + i], y, nt, cb + i - cs, cb + i, cs, hu_pos, hu_neg,
                                       gf.data());

@@ -2,11 +2,14 @@
 // diffusion of a tracer pulse", "exact conservation of tracer mass").
 #include "species_harness.hpp"
 
+#include "systems/species/face_row.hpp"
+
 #include <doctest/doctest.h>
 #include <tbb/global_control.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 
 using namespace fb;
@@ -317,6 +320,55 @@ TEST_CASE("bit-identical with 1 and 2 threads") {
     };
     const auto a = run(1), b = run(2);
     CHECK(a == b);
+}
+
+// Why: the vector face rows (systems/species/face_row.hpp) are a speed switch, so they must give
+// the face-by-face loop's bits: a reordered operation, a wrong far-upwind cell or a missed
+// remainder changes the fractions. One transported species (the rows' case), a row of 13 cells
+// (runs of 1, 9 and 1 interior x faces, remainders of the 8-wide loop), 5 and 6 cells in y and z
+// (rows with and without the far cell on either side), fluxes of both signs and some exactly 0,
+// a nozzle inside a wider inlet, and diffusion on.
+TEST_CASE("AVX-512 and baseline species face rows agree bit for bit") {
+    if (!simd::avx512_supported()) {
+        MESSAGE("this CPU has no AVX-512: only the baseline rows exist here");
+        return;
+    }
+    const simd::Kernel before = species_kernel();
+    auto run = [](simd::Kernel kernel) {
+        set_species_kernel(kernel);
+        tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+        auto set = make_species_set(config_of({"N2", "CO2"}));
+        set.diffusivity[1] *= 10;
+        Harness hs({13, 5, 6}, {1e-3, 1e-3, 1e-3}, set, {0.7, 0.3});
+        auto& g = hs.grid();
+        auto nozzle = whole_face(g, gas::BoundaryFace::z_lo, gas::BoundaryType::velocity_inlet, {0.0, 1.0});
+        nozzle.a = {4, 9};
+        nozzle.b = {1, 4};
+        hs.boundary().patches = {
+            whole_face(g, gas::BoundaryFace::z_lo, gas::BoundaryType::velocity_inlet, {1.0, 0.0}),
+            nozzle, whole_face(g, gas::BoundaryFace::z_hi, gas::BoundaryType::pressure_outlet)};
+        std::mt19937_64 rng(11);
+        std::uniform_real_distribution<double> U(0.0, 1.0);
+        for (std::size_t c = 0; c < g.cells(); ++c)
+            hs.y<1>()[c] = 0.5 * U(rng) * U(rng);
+        for (int n = 0; n < 5; ++n) {
+            random_step(hs, rng, 1e-5, 0.45);
+            for (int d = 0; d < 3; ++d) // some faces without flow
+                for (std::size_t f = 7; f < g.faces(d); f += 17)
+                    hs.flux(d)[f] = 0.0;
+            hs.close_continuity(1e-5);
+            hs.step(n * 1e-5, 1e-5, n);
+        }
+        std::vector<double> out(hs.y<1>(), hs.y<1>() + g.cells());
+        out.push_back(hs.w->get<TracerBudget>().injected[0]);
+        out.push_back(hs.w->get<TracerBudget>().out[0]);
+        return out;
+    };
+    const auto a = run(simd::Kernel::scalar);
+    const auto b = run(simd::Kernel::avx512);
+    set_species_kernel(before);
+    REQUIRE(a.size() == b.size());
+    CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
 // Why: a gas step that breaks continuity would silently destroy uniformity; it must stop the run.
