@@ -2,6 +2,7 @@
 #include "engine/errors.hpp"
 #include "engine/parallel.hpp"
 #include "systems/gas/gas_step.hpp"
+#include "systems/gas/gas_rows.hpp"
 #include "systems/gas/predictor_row.hpp"
 
 #include <spdlog/spdlog.h>
@@ -719,6 +720,8 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     const double RT = par.gas_constant * par.temperature;
     const Lattice& CL = m.cl;
     constexpr double max_finite = std::numeric_limits<double>::max();
+    // The row loops 8 wide with AVX-512 (gas_rows.hpp, predictor_row.hpp; the same bits).
+    const bool vector_rows = gas_kernel() == simd::Kernel::avx512;
 
     // 0. Old mass; padded copies of the state; div u. The interior row by row, the planes in
     //    parallel: every element is written once, from inputs this part does not write, so the
@@ -734,27 +737,19 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                     for (int j = 0; j < n[1]; ++j) {
                         const std::size_t c0 = grid.cell(0, j, k), p0 = CL.at(0, j, k);
                         std::copy(s.mass + c0, s.mass + c0 + std::size_t(n[0]), s.mass_old + c0);
-                        double* __restrict er = m.er.data() + p0;
-                        double* __restrict emu = m.emu.data() + p0;
-                        double* __restrict dv = m.divu.data() + p0;
-                        const double* eps = s.eps + c0;
-                        const double* rho = s.rho + c0;
-                        const double* mu = s.mu + c0;
                         // Face (i, j, k) and its upper neighbour in d, in the raw face arrays.
-                        const double* u0 = s.u[0] + m.fl[0].raw({0, j, k});
-                        const double* u1 = s.u[1] + m.fl[1].raw({0, j, k});
-                        const double* u1p = s.u[1] + m.fl[1].raw({0, j + 1, k});
-                        const double* u2 = s.u[2] + m.fl[2].raw({0, j, k});
-                        const double* u2p = s.u[2] + m.fl[2].raw({0, j, k + 1});
-                        for (int i = 0; i < n[0]; ++i) {
-                            er[i] = eps[i] * rho[i];
-                            emu[i] = eps[i] * mu[i];
-                            double d = 0;
-                            d += (u0[i + 1] - u0[i]) / h[0];
-                            d += (u1p[i] - u1[i]) / h[1];
-                            d += (u2p[i] - u2[i]) / h[2];
-                            dv[i] = d;
-                        }
+                        const CellProductsRow r{s.eps + c0, s.rho + c0, s.mu + c0,
+                                                s.u[0] + m.fl[0].raw({0, j, k}),
+                                                s.u[1] + m.fl[1].raw({0, j, k}),
+                                                s.u[1] + m.fl[1].raw({0, j + 1, k}),
+                                                s.u[2] + m.fl[2].raw({0, j, k}),
+                                                s.u[2] + m.fl[2].raw({0, j, k + 1}),
+                                                m.er.data() + p0, m.emu.data() + p0,
+                                                m.divu.data() + p0, {h[0], h[1], h[2]}};
+                        if (vector_rows)
+                            cell_products_row_avx512(r, std::size_t(n[0]));
+                        else
+                            cell_products_row(r, std::size_t(n[0]));
                     }
                 for (int d = 0; d < 3; ++d) {
                     const Lattice& L = m.fl[d];
@@ -947,7 +942,6 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
             base.dt = dt;
             base.g = g[std::size_t(d)];
         }
-        const bool vector_rows = gas_kernel() == simd::Kernel::avx512;
         // Owner computes: each face writes only its own ustar, dcoef, erf. One task per few rows.
         const std::size_t rows = std::size_t(L.N[1]) * std::size_t(L.N[2]);
         parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
@@ -1015,40 +1009,81 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     // 2. Pressure-correction system, assembled straight into the diagonals (owner computes: each
     //    cell writes its diagonal, right-hand side and its couplings to the upper neighbours).
     {
+        // Row by row (gas_rows.hpp): the faces of cell (i, j, k) are those of cell (0, j, k) plus
+        // i (the upper x face one further, the upper y and z faces a row and a plane further).
+        // A row's first and last cells go alone where their x face is on the boundary.
         parallel_for_blocks(std::size_t(n[2]), [&](std::size_t kb, std::size_t kend) {
+            std::vector<double> bterm(static_cast<std::size_t>(n[0]));
             for (int k = int(kb); k < int(kend); ++k) {
                 double bsum = 0;
-                for (int j = 0; j < n[1]; ++j)
-                    for (int i = 0; i < n[0]; ++i) {
-                        const std::array<int, 3> ci{i, j, k};
-                        const std::size_t c = grid.cell(i, j, k);
-                        const double psi = s.molar_mass[c] / RT;
-                        double diag = V * s.eps[c] * psi / dt;
-                        double rhs = -V / dt * (m.er[CL.at(ci)] - s.mass_old[c]);
-                        bsum += (V / dt * s.mass_old[c]) * (V / dt * s.mass_old[c]);
-                        std::array<double, 3> up{}; // coupling to the upper neighbour per direction
+                for (int j = 0; j < n[1]; ++j) {
+                    const std::size_t c0 = grid.cell(0, j, k);
+                    AssemblyRow r{};
+                    r.mm = s.molar_mass + c0;
+                    r.eps = s.eps + c0;
+                    r.mold = s.mass_old + c0;
+                    r.er = m.er.data() + CL.at(0, j, k);
+                    const std::size_t lo[3] = {m.fl[0].raw({0, j, k}), m.fl[1].raw({0, j, k}), m.fl[2].raw({0, j, k})};
+                    const std::size_t hi[3] = {lo[0] + 1, m.fl[1].raw({0, j + 1, k}), m.fl[2].raw({0, j, k + 1})};
+                    for (int d = 0; d < 3; ++d)
+                        for (int side = 0; side < 2; ++side) {
+                            const std::size_t f = side ? hi[d] : lo[d];
+                            r.erf[d][side] = m.erf[d].data() + f;
+                            r.ust[d][side] = m.ustar[d].data() + f;
+                            r.dco[d][side] = m.dcoef[d].data() + f;
+                        }
+                    r.diag = m.A.diag.data() + c0;
+                    r.ox = m.A.ox.data() + c0;
+                    r.oy = m.A.oy.data() + c0;
+                    r.oz = m.A.oz.data() + c0;
+                    r.b = m.b.data() + c0;
+                    r.bterm = bterm.data();
+                    for (int d = 0; d < 3; ++d) {
+                        r.area[d] = area[d];
+                        const int at = d == 1 ? j : k; // the cell's index in d (y and z)
+                        r.dx[d][0] = d > 0 && at == 0 ? 0.5 * h[d] : h[d];
+                        r.dx[d][1] = d > 0 && at == n[d] - 1 ? 0.5 * h[d] : h[d];
+                        r.up_ok[d] = d > 0 && at == n[d] - 1 ? 0.0 : 1.0;
+                    }
+                    r.V = V;
+                    r.dt = dt;
+                    r.RT = RT;
+                    // Cells [i0, i1) of the row, the x boundary flags of the cells at its ends.
+                    auto piece = [&](int i0, int i1) {
+                        AssemblyRow q = r;
+                        const auto o = std::size_t(i0);
+                        for (auto* p : {&q.mm, &q.eps, &q.mold, &q.er})
+                            *p += o;
                         for (int d = 0; d < 3; ++d)
                             for (int side = 0; side < 2; ++side) {
-                                auto f = ci;
-                                f[d] += side;
-                                const std::size_t fr = m.fl[d].raw(f);
-                                const double F = m.erf[d][fr] * m.ustar[d][fr] * area[d];
-                                rhs -= side ? F : -F;
-                                if (m.dcoef[d][fr] == 0)
-                                    continue;
-                                const bool boundary = f[d] == 0 || f[d] == n[d];
-                                const double dx = boundary ? 0.5 * h[d] : h[d];
-                                const double coef = m.erf[d][fr] * area[d] * m.dcoef[d][fr] / dx;
-                                diag += coef;
-                                if (!boundary && side)
-                                    up[d] = coef;
+                                q.erf[d][side] += o;
+                                q.ust[d][side] += o;
+                                q.dco[d][side] += o;
                             }
-                        m.A.diag[c] = diag;
-                        m.A.ox[c] = up[0];
-                        m.A.oy[c] = up[1];
-                        m.A.oz[c] = up[2];
-                        m.b[c] = rhs;
+                        for (auto* p : {&q.diag, &q.ox, &q.oy, &q.oz, &q.b, &q.bterm})
+                            *p += o;
+                        if (i0 == 0)
+                            q.dx[0][0] = 0.5 * h[0];
+                        if (i1 == n[0]) {
+                            q.dx[0][1] = 0.5 * h[0];
+                            q.up_ok[0] = 0.0;
+                        }
+                        if (vector_rows)
+                            assembly_row_avx512(q, std::size_t(i1 - i0));
+                        else
+                            assembly_row(q, std::size_t(i1 - i0));
+                    };
+                    if (n[0] <= 2) {
+                        for (int i = 0; i < n[0]; ++i)
+                            piece(i, i + 1);
+                    } else {
+                        piece(0, 1);
+                        piece(1, n[0] - 1);
+                        piece(n[0] - 1, n[0]);
                     }
+                    for (int i = 0; i < n[0]; ++i) // the plane's sum in cell order
+                        bsum += bterm[std::size_t(i)];
+                }
                 m.plane_sum[std::size_t(k)] = bsum;
             }
         }, 1);
@@ -1095,32 +1130,64 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     auto correct = [&]<int d>() {
         const Lattice& L = m.fl[d];
         const double c_per_u = dt / h[d]; // Courant number per m/s
+        // Row by row (gas_rows.hpp): a row of faces along x has its cells below and above in d
+        // at fixed offsets; for x the row's first face has no cell below, its last none above.
         parallel_for_blocks(std::size_t(L.N[2]), [&](std::size_t kb, std::size_t kend) {
+        std::vector<double> cf(static_cast<std::size_t>(L.N[0]));
         for (int k = int(kb); k < int(kend); ++k) {
             double worst = 0; // largest |u| dt / h in the plane; NaN sticks once seen
-            for (int j = 0; j < L.N[1]; ++j)
-                for (int i = 0; i < L.N[0]; ++i) {
-                    const std::array<int, 3> f{i, j, k};
-                    const std::size_t fr = L.raw(f);
-                    double u = m.ustar[d][fr];
-                    if (m.dcoef[d][fr] != 0) {
-                        auto cm = f;
-                        cm[d] -= 1;
-                        const bool below_in = f[d] > 0, above_in = f[d] < n[d];
-                        const double pm = below_in ? m.x[grid.cell(cm[0], cm[1], cm[2])] : 0.0;
-                        const double pp = above_in ? m.x[grid.cell(f[0], f[1], f[2])] : 0.0;
-                        const double dx = below_in && above_in ? h[d] : 0.5 * h[d];
-                        u -= m.dcoef[d][fr] * (pp - pm) / dx;
-                    }
-                    s.u[d][fr] = u;
-                    s.flux[d][fr] = m.erf[d][fr] * u * area[d];
-                    // The Courant number of the convection this step did (u^n, with this step's
-                    // drag), plus 0 for a finite new u, NaN for a non-finite one.
-                    const double cf = effective_courant(std::abs(m.up[d][L.at(f)]) * c_per_u,
-                                                        m.relax[d][fr]) + (u - u);
-                    if (cf > worst || std::isnan(cf))
-                        worst = cf;
+            for (int j = 0; j < L.N[1]; ++j) {
+                const std::size_t fr0 = L.raw({0, j, k});
+                CorrectionRow r{};
+                r.ust = m.ustar[d].data() + fr0;
+                r.dc = m.dcoef[d].data() + fr0;
+                r.erf = m.erf[d].data() + fr0;
+                r.relax = m.relax[d].data() + fr0;
+                r.up = m.up[d].data() + L.at(0, j, k);
+                r.u = s.u[d] + fr0;
+                r.flux = s.flux[d] + fr0;
+                r.cf = cf.data();
+                r.area = area[d];
+                r.c_per_u = c_per_u;
+                // Face (i, j, k) lies between cells (i, j, k) - e_d (below) and (i, j, k) (above):
+                // cell indices base + i - s_d and base + i, base = cell(0, j, k) (as arithmetic:
+                // on the last layer of y or z faces only the cell below exists).
+                const int at = d == 1 ? j : k;
+                const bool below = d == 0 || at > 0, above = d == 0 || at < n[d];
+                const std::size_t sd = d == 0 ? 1 : d == 1 ? std::size_t(n[0]) : std::size_t(n[0]) * std::size_t(n[1]);
+                const std::size_t base = grid.cell(0, j, k);
+                auto piece = [&](int i0, int i1, bool b, bool a) {
+                    CorrectionRow q = r;
+                    const auto o = std::size_t(i0);
+                    for (auto* p : {&q.ust, &q.dc, &q.erf, &q.relax, &q.up})
+                        *p += o;
+                    for (auto* p : {&q.u, &q.flux, &q.cf})
+                        *p += o;
+                    // A missing neighbour's slot reads the other one (a valid address; dropped).
+                    q.xm = m.x.data() + (b ? base + o - sd : base + o);
+                    q.xp = m.x.data() + (a ? base + o : base + o - sd);
+                    q.below = b ? 1.0 : 0.0;
+                    q.above = a ? 1.0 : 0.0;
+                    q.dx = b && a ? h[d] : 0.5 * h[d];
+                    if (vector_rows)
+                        correction_row_avx512(q, std::size_t(i1 - i0));
+                    else
+                        correction_row(q, std::size_t(i1 - i0));
+                };
+                if (d == 0) {
+                    piece(0, 1, false, true);
+                    if (n[0] > 1)
+                        piece(1, n[0], true, true);
+                    piece(n[0], n[0] + 1, true, false);
+                } else {
+                    piece(0, L.N[0], below, above);
                 }
+                for (int i = 0; i < L.N[0]; ++i) { // the plane's largest, in face order
+                    const double c = cf[std::size_t(i)];
+                    if (c > worst || std::isnan(c))
+                        worst = c;
+                }
+            }
             m.plane_courant[d][std::size_t(k)] = worst;
         }
         }, 1);
@@ -1129,28 +1196,31 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
     correct.template operator()<1>();
     correct.template operator()<2>();
     parallel_for_blocks(std::size_t(n[2]), [&](std::size_t kb, std::size_t kend) {
+    std::vector<double> res(static_cast<std::size_t>(n[0]));
     for (int k = int(kb); k < int(kend); ++k) {
         double worst = 0;
         std::size_t bad = 0;
-        for (int j = 0; j < n[1]; ++j)
+        for (int j = 0; j < n[1]; ++j) {
+            const std::size_t c0 = grid.cell(0, j, k);
+            // The faces of cell (i, j, k): those of cell (0, j, k) plus i (see the assembly).
+            const CellUpdateRow r{s.flux[0] + m.fl[0].raw({0, j, k}),
+                                  s.flux[1] + m.fl[1].raw({0, j, k}),
+                                  s.flux[1] + m.fl[1].raw({0, j + 1, k}),
+                                  s.flux[2] + m.fl[2].raw({0, j, k}),
+                                  s.flux[2] + m.fl[2].raw({0, j, k + 1}),
+                                  s.mass_old + c0, s.eps + c0, s.molar_mass + c0,
+                                  s.mass + c0, s.rho + c0, s.p + c0, res.data(), V, dt, RT};
+            if (vector_rows)
+                cell_update_row_avx512(r, std::size_t(n[0]));
+            else
+                cell_update_row(r, std::size_t(n[0]));
             for (int i = 0; i < n[0]; ++i) {
-                const std::array<int, 3> ci{i, j, k};
-                const std::size_t c = grid.cell(i, j, k);
-                double out = 0;
-                for (int d = 0; d < 3; ++d) {
-                    auto f = ci;
-                    out -= s.flux[d][m.fl[d].raw(f)];
-                    f[d] += 1;
-                    out += s.flux[d][m.fl[d].raw(f)];
-                }
-                s.mass[c] = s.mass_old[c] - dt / V * out;
-                s.rho[c] = s.mass[c] / s.eps[c];
-                s.p[c] = s.rho[c] * RT / s.molar_mass[c];
-                const double r = (s.mass[c] - s.mass_old[c]) * V / dt + out;
-                worst = std::max(worst, std::abs(r) / (s.mass[c] * V / dt));
+                const std::size_t c = c0 + std::size_t(i);
+                worst = std::max(worst, res[std::size_t(i)]);
                 // Positive and finite (false for NaN): the health check's cell part.
                 bad += !(s.p[c] > 0 && s.p[c] <= max_finite && s.rho[c] > 0 && s.rho[c] <= max_finite);
             }
+        }
         m.plane_sum[std::size_t(k)] = worst;
         m.plane_bad[std::size_t(k)] = bad;
     }
