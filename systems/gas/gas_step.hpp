@@ -47,13 +47,14 @@
 // a run at Courant 1.1 stayed "bounded" for ~140 steps, then published |u| of 400 m/s and
 // negative pressures for ~8 steps before the pressure solve finally failed on NaN.
 //
-// Where the time goes: the momentum predictor was ~1300 instructions per face with every index
-// decoded per face; interior faces now run a row kernel with fixed offsets (predictor_row.hpp,
-// same arithmetic, bit-identical), which vectorises with AVX-512: on the 6 cm B grid (60x5x150,
-// 2 threads) 2.8 -> 0.9 ms per gas step. Boundary faces keep the general code. The pressure CG
-// is now the largest part (1.9 ms there, ~7.5 iterations with IC(0)), each iteration one
-// operator application and one pair of triangular sweeps, whose recursion along x is latency
-// bound.
+// Where the time goes (6 cm B grid, 60x5x150 cells, 2 threads, bench/README.md): the momentum
+// predictor was ~1300 instructions per face with every index decoded per face; interior faces
+// now run a row kernel with fixed offsets (predictor_row.hpp, same arithmetic, bit-identical),
+// which vectorises with AVX-512: 2.8 -> 0.8 ms per gas step. Boundary faces keep the general
+// code. The loops around it (cell products, assembly, correction, cell update) are row kernels
+// too (gas_rows.hpp), their divisions 8 wide. The pressure CG is the largest part (1.5 ms,
+// ~7.5 iterations with IC(0)), each iteration one operator application and one pair of
+// triangular sweeps; the sweeps' recursion along x runs the rows of a wavefront in lockstep.
 #include "components/coupling_fields.hpp"
 #include "components/gas_boundary.hpp"
 #include "components/gas_fields.hpp"

@@ -3,7 +3,7 @@
 // loop that was the largest part of the gas step (2.8 of 6.2 ms per gas step on the 6 cm B grid,
 // 2 threads). Every neighbour is a fixed offset from the face along the row, so the loop body is
 // branch-free arithmetic on contiguous loads; it is written once, here, and compiled twice:
-// for baseline x86-64 (gas_solver.cpp) and with AVX-512 (predictor_avx512.cpp), where GCC
+// for baseline x86-64 (gas_solver.cpp) and with AVX-512 (rows_avx512.cpp), where GCC
 // vectorises it 8 faces wide. Vectorising does each face's operations in the same order with
 // IEEE divisions and without fused multiply-adds (-ffp-contract=off), so both give the same
 // bits; FLUIDBED_GAS_KERNEL = auto | scalar | avx512 chooses (engine/simd_kernel.hpp).
@@ -161,7 +161,7 @@ template <int d>
 [[nodiscard]] simd::Kernel gas_kernel();
 void set_gas_kernel(simd::Kernel k); // tests and the bench; ConfigError for avx512 without it
 
-// predictor_row<d> compiled for AVX-512 (predictor_avx512.cpp); only where gas_kernel() says so.
+// predictor_row<d> compiled for AVX-512 (rows_avx512.cpp); only where gas_kernel() says so.
 void predictor_row_avx512(int d, const PredictorRow& r, std::size_t n);
 
 } // namespace fb::gas
