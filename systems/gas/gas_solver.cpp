@@ -953,8 +953,26 @@ void GasSolver::step(const Grid& grid, const GasBoundary& bc, const GasParams& p
                 if constexpr (d != 0) {
                     const int fd = d == 1 ? j : k;
                     if (fd == 0 || fd == n[d]) {
-                        for (int i = 0; i < L.N[0]; ++i)
-                            general(i, j, k);
+                        // A wall face (no patch, or a wall patch) takes the one-sided eps rho of
+                        // its cell and no velocity, as `general` would give it; inlets and
+                        // outlets go through `general`. (The walls of a 5-cell deep bed are
+                        // 13 % of all faces; `general` cost them 0.15 ms per gas step.)
+                        const bool hi = fd == n[d];
+                        const auto& patches = m.bpatch[d][hi ? 1 : 0];
+                        const int c_d = hi ? n[d] - 1 : 0; // the cell layer next to the face
+                        for (int i = 0; i < L.N[0]; ++i) {
+                            const std::size_t tix = std::size_t(i) + std::size_t(n[0]) * std::size_t(d == 1 ? k : j);
+                            const BoundaryPatch* p = patches[tix];
+                            if (p && (p->type == BoundaryType::velocity_inlet || p->type == BoundaryType::pressure_outlet)) {
+                                general(i, j, k);
+                                continue;
+                            }
+                            const std::size_t fr = L.raw({i, j, k});
+                            m.erf[d][fr] = m.er[d == 1 ? CL.at(i, c_d, k) : CL.at(i, j, c_d)];
+                            m.ustar[d][fr] = 0;
+                            m.dcoef[d][fr] = 0;
+                            m.relax[d][fr] = 1;
+                        }
                         continue;
                     }
                 }
