@@ -2,6 +2,7 @@
 #include "systems/coupling/coupling.hpp"
 
 #include "engine/errors.hpp"
+#include "systems/coupling/cell_rows.hpp"
 #include "systems/coupling/drag_avx512.hpp"
 
 #include <tbb/task_arena.h>
@@ -362,6 +363,11 @@ void GasToCells::gas_to_cells(const Grid& g, const gas::GasBoundary& bc, const d
         bc.owners(static_cast<gas::BoundaryFace>(side), d == 0 ? n1 : n0, d == 2 ? n1 : n2, owner[std::size_t(side)]);
     }
     const std::size_t rows = std::size_t(n1) * std::size_t(n2);
+    const bool vector_rows = simd::drag_kernel() == fb::simd::Kernel::avx512;
+    auto outlet = [&](int side, std::size_t t) {
+        const auto* patch = owner[std::size_t(side)][t];
+        return patch && patch->type == gas::BoundaryType::pressure_outlet;
+    };
     parallel_for_blocks(rows, [&](std::size_t rb, std::size_t re) {
         for (std::size_t row = rb; row < re; ++row) {
             const int j = int(row % std::size_t(n1)), k = int(row / std::size_t(n1));
@@ -372,6 +378,59 @@ void GasToCells::gas_to_cells(const Grid& g, const gas::GasBoundary& bc, const d
                                        c0};
             const std::size_t fs[3] = {1, std::size_t(n0), std::size_t(n0) * std::size_t(n1)};
             const std::size_t cs[3] = {1, std::size_t(n0), std::size_t(n0) * std::size_t(n1)};
+            // A row with no pressure outlet on its boundary faces: by pieces (cell_rows.hpp),
+            // the row's first and last cells alone (their x neighbours), the rest together.
+            bool clean = !outlet(0, std::size_t(j) + std::size_t(n1) * std::size_t(k)) &&
+                         !outlet(1, std::size_t(j) + std::size_t(n1) * std::size_t(k));
+            for (int i = 0; i < n0 && clean; ++i)
+                clean = !(j == 0 && outlet(2, std::size_t(i) + std::size_t(n0) * std::size_t(k))) &&
+                        !(j == n1 - 1 && outlet(3, std::size_t(i) + std::size_t(n0) * std::size_t(k))) &&
+                        !(k == 0 && outlet(4, std::size_t(i) + std::size_t(n0) * std::size_t(j))) &&
+                        !(k == n2 - 1 && outlet(5, std::size_t(i) + std::size_t(n0) * std::size_t(j)));
+            if (clean) {
+                CellRow r{};
+                r.p = p + c0;
+                const int at[3] = {0, j, k};
+                for (int d = 0; d < 3; ++d) {
+                    r.u[d] = u[std::size_t(d)] + f0[d];
+                    r.cu[d] = cu[std::size_t(d)] + c0;
+                    r.gp[d] = gp[std::size_t(d)] + c0;
+                    r.fs[d] = std::ptrdiff_t(fs[d]);
+                    r.cs[d] = std::ptrdiff_t(cs[d]);
+                    r.lo[d] = d == 0 || at[d] > 0 ? 1.0 : 0.0;
+                    r.hi[d] = d == 0 || at[d] < g.n[d] - 1 ? 1.0 : 0.0;
+                    r.h[d] = g.h[d];
+                }
+                auto piece = [&](int i0, int i1) {
+                    CellRow q = r;
+                    const auto o = std::size_t(i0);
+                    q.p += o;
+                    for (int d = 0; d < 3; ++d) {
+                        q.u[d] += o;
+                        q.cu[d] += o;
+                        q.gp[d] += o;
+                    }
+                    if (i0 == 0)
+                        q.lo[0] = 0.0;
+                    if (i1 == n0)
+                        q.hi[0] = 0.0;
+                    for (int d = 0; d < 3; ++d)
+                        q.count[d] = q.lo[d] + q.hi[d];
+                    if (vector_rows)
+                        simd::cell_row_avx512(q, std::size_t(i1 - i0));
+                    else
+                        cell_row(q, std::size_t(i1 - i0));
+                };
+                if (n0 <= 2) {
+                    for (int i = 0; i < n0; ++i)
+                        piece(i, i + 1);
+                } else {
+                    piece(0, 1);
+                    piece(1, n0 - 1);
+                    piece(n0 - 1, n0);
+                }
+                continue;
+            }
             for (int i = 0; i < n0; ++i) {
                 const std::size_t c = c0 + std::size_t(i);
                 const int ci[3] = {i, j, k};

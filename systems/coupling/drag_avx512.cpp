@@ -2,6 +2,7 @@
 // matches the scalar loop bit for bit. Each step names the scalar expression it mirrors
 // (coupling.hpp: Stencil::at and DragForces::kernel; drag_laws.hpp: Ergun1952): keep them in step.
 #include "systems/coupling/drag_avx512.hpp"
+#include "systems/coupling/cell_rows.hpp"
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -210,7 +211,15 @@ FB_AVX512 std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3
     return i;
 }
 
+// GasToCells' rows (cell_rows.hpp), vectorised by GCC from the baseline loop's source.
+__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
+void cell_row_avx512(const CellRow& r, std::size_t n) {
+    cell_row(r, n);
+}
+
 #else
+
+void cell_row_avx512(const CellRow&, std::size_t) {} // never chosen: avx512_supported() is false
 
 std::size_t stencil_bins_avx512(const Grid&, const double* const*, std::uint32_t*,
                                 double* const*, std::size_t begin, std::size_t) {

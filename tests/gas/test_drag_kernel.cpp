@@ -4,6 +4,8 @@
 #include <doctest/doctest.h>
 #include <tbb/global_control.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <utility>
@@ -176,4 +178,59 @@ TEST_CASE("AVX-512 and scalar porosity mapping agree bit for bit") {
     // The NaN particle's bin is the low corner's (base -1 on the axis of the NaN, as Stencil::at).
     const coupling::Stencil s = coupling::Stencil::at(g, x[0][13], x[1][13], x[2][13]);
     CHECK(s.b[1] == -1);
+}
+
+// Why: GasToCells' rows (systems/coupling/cell_rows.hpp) run 8 wide with AVX-512 where the drag
+// loop does; they must give the baseline rows' bits, and the rows next to a pressure outlet (the
+// general loop) must be untouched by the choice. A 13-cell row (pieces of 1, 11 and 1 cells),
+// walls, a wider inlet, an outlet on part of the top.
+TEST_CASE("AVX-512 and scalar cell velocity and pressure gradient agree bit for bit") {
+    if (!simd::avx512_supported()) {
+        MESSAGE("this CPU has no AVX-512: only the scalar rows exist here");
+        return;
+    }
+    const Grid g = gas_test::make_grid({13, 5, 6}, {1.1e-3, 0.9e-3, 1.3e-3});
+    gas::GasBoundary bc;
+    auto top = gas_test::outlet(g, gas::BoundaryFace::z_hi);
+    top.a = {3, 10};
+    bc.patches = {gas_test::inlet(g, gas::BoundaryFace::z_lo, 0.2), top};
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> U(-1.0, 1.0);
+    std::vector<double> p(g.cells()), u[3];
+    for (double& v : p)
+        v = 101325.0 + 50.0 * U(rng);
+    for (int d = 0; d < 3; ++d) {
+        u[d].resize(g.faces(d));
+        for (double& v : u[d])
+            v = U(rng);
+    }
+    const simd::Kernel before = coupling::simd::drag_kernel();
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+    auto cells = [&](simd::Kernel kernel) {
+        coupling::simd::set_drag_kernel(kernel);
+        std::vector<double> cu[3], gp[3];
+        for (int d = 0; d < 3; ++d) {
+            cu[d].assign(g.cells(), -1.0);
+            gp[d].assign(g.cells(), -1.0);
+        }
+        coupling::GasToCells::gas_to_cells(g, bc, p.data(), {u[0].data(), u[1].data(), u[2].data()},
+                                           {cu[0].data(), cu[1].data(), cu[2].data()},
+                                           {gp[0].data(), gp[1].data(), gp[2].data()});
+        std::vector<double> all;
+        for (int d = 0; d < 3; ++d) {
+            all.insert(all.end(), cu[d].begin(), cu[d].end());
+            all.insert(all.end(), gp[d].begin(), gp[d].end());
+        }
+        return all;
+    };
+    const auto a = cells(simd::Kernel::scalar);
+    const auto b = cells(simd::Kernel::avx512);
+    coupling::simd::set_drag_kernel(before);
+    CHECK(same_bits(a, b));
+    // Every cell written (none left at the -1 the arrays started with) and the gradients not all 0.
+    CHECK(std::find(a.begin(), a.end(), -1.0) == a.end());
+    double gmax = 0;
+    for (std::size_t c = 3 * g.cells(); c < a.size(); ++c)
+        gmax = std::max(gmax, std::abs(a[c]));
+    CHECK(gmax > 0);
 }
