@@ -157,6 +157,8 @@ struct MappingOutput {
 
 // Scratch of the mapping, kept between calls so that a gas step allocates nothing.
 struct MappingWorkspace {
+    // bin per particle; start per bin; fill: the sort's prefix sums per range of bins; order:
+    // the particles in bin order.
     std::vector<std::uint32_t> bin, start, fill, order;
     std::vector<std::vector<std::uint32_t>> count; // per piece of the particles, per bin
     std::vector<double> sorted; // per particle in bin order: f[3], d (and K, F[3] with drag)

@@ -3,7 +3,9 @@
 
 #include <doctest/doctest.h>
 
+#include <array>
 #include <sstream>
+#include <vector>
 
 using namespace fb::gas;
 
@@ -35,4 +37,40 @@ TEST_CASE("inlet schedule switches at its start times and round-trips through sa
     CHECK(r.patches[0].schedule.size() == 3);
     CHECK(r.patches[0].schedule[2].t_start == 1.07);
     CHECK(r.patches[0].inlet_composition(1.05) == std::vector<double>{1.0});
+}
+
+// Why: the gas step, gas_to_cells and the species transport take every boundary face's patch
+// from owners() (the patches painted in order), no longer from find() per face; the two must
+// agree face for face, where patches overlap (the later one wins), where a patch reaches past
+// the face (clipped) and where no patch is (a wall, nullptr).
+TEST_CASE("owners() gives find() for every boundary face") {
+    GasBoundary bc;
+    auto patch = [](BoundaryFace f, std::array<int, 2> a, std::array<int, 2> b, BoundaryType t) {
+        BoundaryPatch p;
+        p.face = f;
+        p.a = a;
+        p.b = b;
+        p.type = t;
+        return p;
+    };
+    bc.patches = {patch(BoundaryFace::z_lo, {0, 9}, {0, 4}, BoundaryType::velocity_inlet),
+                  patch(BoundaryFace::z_lo, {3, 6}, {1, 3}, BoundaryType::velocity_inlet),
+                  patch(BoundaryFace::z_lo, {7, 30}, {-2, 2}, BoundaryType::free_slip_wall),
+                  patch(BoundaryFace::y_hi, {2, 5}, {0, 7}, BoundaryType::pressure_outlet)};
+    const int na = 9, nb = 4;
+    for (int f = 0; f < 6; ++f) {
+        std::vector<const BoundaryPatch*> own;
+        bc.owners(static_cast<BoundaryFace>(f), na, nb, own);
+        REQUIRE(own.size() == std::size_t(na * nb));
+        int mismatches = 0;
+        for (int ib = 0; ib < nb; ++ib)
+            for (int ia = 0; ia < na; ++ia)
+                mismatches += own[std::size_t(ia + na * ib)] != bc.find(static_cast<BoundaryFace>(f), ia, ib);
+        CAPTURE(f);
+        CHECK(mismatches == 0);
+    }
+    // The overlap's later patch owns it.
+    std::vector<const BoundaryPatch*> own;
+    bc.owners(BoundaryFace::z_lo, na, nb, own);
+    CHECK(own[std::size_t(4 + na * 2)] == &bc.patches[1]);
 }
