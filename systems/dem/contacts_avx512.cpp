@@ -290,12 +290,10 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     Row row;
     int cnt = 0;
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-    const __m512i one = _mm512_set1_epi64(1);
     const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
     // The block's list entries eight at a time, across row boundaries (rows average ~5 entries:
     // one group per row left ~40 % of the lanes idle in the gathers below).
     const std::uint32_t e_first = a.offset[begin], e_last = a.offset[end];
-    std::size_t i0 = begin;
     for (std::uint32_t e = e_first; e < e_last; e += lanes) {
         if (cnt > chunk_cap - lanes) {
             evaluate(c, cnt, a, law, dt, acc);
@@ -310,26 +308,19 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
             _mm_prefetch(sp, _MM_HINT_T0);
             _mm_prefetch(sp + 95, _MM_HINT_T0);
         }
-        while (a.offset[i0 + 1] <= e) // the row of entry e (past empty rows)
-            ++i0;
         const std::uint32_t left = e_last - e;
         const __mmask8 m = left >= lanes ? __mmask8(0xff) : __mmask8((1u << left) - 1);
-        // Lane k's row: i0 plus the row ends at or before entry e + k.
+        // Lane k's row, from the per-entry owners (no search over the row ends: its branches
+        // mispredicted about once a group and threw away the gathers in flight).
+        const std::uint32_t i0 = a.row_of[e];
+        const std::uint32_t i_last = a.row_of[e + (left >= lanes ? lanes : left) - 1];
         Owners own;
         own.i0 = i0;
-        own.r = _mm512_setzero_si512();
-        const std::uint32_t stop = std::min<std::uint32_t>(e + lanes, e_last);
-        std::size_t i = i0;
-        while (a.offset[i + 1] < stop) {
-            const unsigned k = a.offset[i + 1] - e;
-            own.r = _mm512_mask_add_epi64(own.r, __mmask8(0xffu << k), own.r, one);
-            ++i;
-        }
-        const std::size_t span = i - i0;
-        const std::size_t i_last = i; // the row of the group's last entry: the next group's start
+        own.index = _mm256_mask_loadu_epi32(_mm256_set1_epi32(int(i0)), m, a.row_of + e);
+        own.r = _mm512_cvtepu32_epi64(_mm256_sub_epi32(own.index, _mm256_set1_epi32(int(i0))));
+        const std::uint32_t span = i_last - i0;
         own.wide = span >= lanes;
         own.rows = own.wide ? __mmask8(0) : __mmask8((2u << span) - 1);
-        own.index = _mm512_cvtepi64_epi32(_mm512_add_epi64(_mm512_set1_epi64(std::int64_t(i0)), own.r));
         const __m512d xi0 = owner_values(own, m, a.x0), xi1 = owner_values(own, m, a.x1),
                       xi2 = owner_values(own, m, a.x2);
         const __m512d ri = _mm512_mul_pd(half, owner_values(own, m, a.dia));
@@ -356,7 +347,6 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
                           a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
         }
         _mm_mask_storeu_epi8(a.touching + e, m, _mm_maskz_set1_epi8(touch, 1));
-        i0 = i_last;
         if (!touch)
             continue;
         const __m256i ev = _mm256_add_epi32(_mm256_set1_epi32(int(e)), iota);

@@ -44,6 +44,7 @@ struct BlockArrays {
     const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;
     const double *dia, *inv_mass;
     const std::uint32_t *offset, *neighbor, *slot;
+    const std::uint32_t* row_of; // the owner row of each list entry, for the lanes of a group
     float* spring;           // 3 per list entry
     std::uint8_t* touching;  // 1 per list entry
     double* crossing;        // 6 per crossing slot

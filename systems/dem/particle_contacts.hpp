@@ -96,6 +96,12 @@ public:
         if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
             pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
+            if (avx512_) { // the owner of every entry, so the vector loop needs no row search
+                row_of_.resize(nl.index.size() + 8);
+                for (std::size_t i = 0; i < n; ++i)
+                    std::fill(row_of_.begin() + nl.offset[i], row_of_.begin() + nl.offset[i + 1],
+                              static_cast<std::uint32_t>(i));
+            }
         }
         const double dt = ctx.dt;
         const double* xp[3] = {x.comp(0), x.comp(1), x.comp(2)};
@@ -142,8 +148,9 @@ public:
             const double h = dt;
             if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
                 if (avx512_) {
-                    const simd::BlockArrays a{x0, x1, x2, u0, u1, u2, w0, w1, w2, dia, im,
-                                              o,  nbr, sl, spr, tch, buf, f0, f1, f2, t0, t1, t2};
+                    const simd::BlockArrays a{x0, x1, x2, u0,  u1,  u2,  w0,  w1, w2,
+                                              dia, im, o,  nbr, sl, row_of_.data(), spr, tch,
+                                              buf, f0, f1, f2, t0, t1, t2};
                     const Law& l = laws[0];
                     return simd::lsd_block_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
                                                   h, begin, end, direct_end, acc);
@@ -304,6 +311,7 @@ private:
     std::vector<Law> laws_;
     bool avx512_ = false;
     WallLoop<Law> walls_;
+    std::vector<std::uint32_t> row_of_; // owner row per list entry (the vector loop's)
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
