@@ -60,10 +60,12 @@ struct Chunk {
     alignas(64) double C0[chunk_cap + lanes], C1[chunk_cap + lanes], C2[chunk_cap + lanes];
 };
 
-// The running sums of the row being accumulated (fi, ci of the scalar loop).
+// The row being accumulated, carried from one chunk to the next: its owner, the running sums
+// fi, ci of the scalar loop, and the owner's accumulators as they were at its first contact.
 struct Row {
     std::uint32_t i = ~std::uint32_t{0};
-    double f0 = 0, f1 = 0, f2 = 0, c0 = 0, c1 = 0, c2 = 0;
+    __m128d sum[6] = {};
+    __m128d base[6] = {};
 };
 
 FB_AVX512_INLINE __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
@@ -212,26 +214,29 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
 
 // Add the chunk's results in list order, as the scalar loop does: the partner's reaction
 // directly when it is below direct_end (this block or the next), else into its crossing slot;
-// the owner's into its row sum, added to the row's accumulator when the row is done.
-FB_AVX512_INLINE void flush_row(const BlockArrays& a, const Row& r) {
-    a.f0[r.i] += r.f0;
-    a.f1[r.i] += r.f1;
-    a.f2[r.i] += r.f2;
-    a.t0[r.i] += r.c0;
-    a.t1[r.i] += r.c1;
-    a.t2[r.i] += r.c2;
-}
-
+// the owner's into its row sum, which goes into the owner's accumulator at the row's last
+// contact. Branch-free over the rows: at a row's first contact the sums restart from +0.0 and
+// the accumulator is read (nothing writes it between then and the row's end: its partners all
+// have larger indices), and the row's total is stored by a masked store at the contact where
+// the next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a
+// row that goes on in the next chunk is stored once more at its true end. A branch on "new
+// row" mispredicted about once per particle.
 FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
-                                std::size_t direct_end, Row& row) {
+                                std::size_t direct_end, Row& row_io) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
+    double* const acc[6] = {a.f0, a.f1, a.f2, a.t0, a.t1, a.t2};
+    const __m128d zero = _mm_setzero_pd();
+    std::uint32_t prev = row_io.i;
+    __m128d sum[6], base[6];
+    for (int k = 0; k < 6; ++k) {
+        sum[k] = row_io.sum[k];
+        base[k] = row_io.base[k];
+    }
     for (int q = 0; q < n; ++q) {
         const std::uint32_t i = c.i[q], j = c.j[q];
-        if (i != row.i) {
-            if (row.i != ~std::uint32_t{0})
-                flush_row(a, row);
-            row = Row{i};
-        }
+        const __mmask8 first = static_cast<__mmask8>(i != prev);
+        const __mmask8 last = static_cast<__mmask8>(c.i[q + 1] != i);
+        prev = i;
         const double F0 = c.F0[q], F1 = c.F1[q], F2 = c.F2[q];
         const double C0 = c.C0[q], C1 = c.C1[q], C2 = c.C2[q];
         float* spring = a.spring + 3 * std::size_t{c.e[q]};
@@ -254,12 +259,18 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
             s[4] = C1;
             s[5] = C2;
         }
-        row.f0 += F0;
-        row.f1 += F1;
-        row.f2 += F2;
-        row.c0 += C0;
-        row.c1 += C1;
-        row.c2 += C2;
+        const double v[6] = {F0, F1, F2, C0, C1, C2};
+        for (int k = 0; k < 6; ++k) {
+            base[k] = _mm_mask_mov_pd(base[k], first, _mm_load_sd(acc[k] + i));
+            // fi = 0 at the row's start, then fi += F: (first ? +0 : fi) + F
+            sum[k] = _mm_add_sd(_mm_mask_mov_pd(sum[k], first, zero), _mm_set_sd(v[k]));
+            _mm_mask_store_sd(acc[k] + i, last, _mm_add_sd(base[k], sum[k])); // f[i] += fi
+        }
+    }
+    row_io.i = prev;
+    for (int k = 0; k < 6; ++k) {
+        row_io.sum[k] = sum[k];
+        row_io.base[k] = base[k];
     }
 }
 
@@ -297,6 +308,7 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     for (std::uint32_t e = e_first; e < e_last; e += lanes) {
         if (cnt > chunk_cap - lanes) {
             evaluate(c, cnt, a, law, dt, acc);
+            c.i[cnt] = ~std::uint32_t{0}; // the end of the chunk ends its last row
             accumulate(c, cnt, a, direct_end, row);
             cnt = 0;
         }
@@ -391,10 +403,9 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
     }
     if (cnt > 0) {
         evaluate(c, cnt, a, law, dt, acc);
+        c.i[cnt] = ~std::uint32_t{0};
         accumulate(c, cnt, a, direct_end, row);
     }
-    if (row.i != ~std::uint32_t{0})
-        flush_row(a, row);
     return acc;
 }
 
