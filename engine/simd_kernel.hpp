@@ -13,6 +13,14 @@
 #include <atomic>
 #include <string_view>
 
+// The target of the loops that GCC vectorises from their baseline source (the gas, species and
+// coupling rows): AVX-512 with 512-bit vectors (GCC's default for the target is 256 bits), for
+// the functions of the *_avx512.cpp files only.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FB_AVX512_AUTOVEC \
+    __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
+#endif
+
 namespace fb::simd {
 
 enum class Kernel { scalar, avx512 };

@@ -3,6 +3,7 @@
 // (coupling.hpp: Stencil::at and DragForces::kernel; drag_laws.hpp: Ergun1952): keep them in step.
 #include "systems/coupling/drag_avx512.hpp"
 #include "systems/coupling/cell_rows.hpp"
+#include "engine/simd_kernel.hpp"
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -212,7 +213,7 @@ FB_AVX512 std::size_t stencil_bins_avx512(const Grid& g, const double* const x[3
 }
 
 // GasToCells' rows (cell_rows.hpp), vectorised by GCC from the baseline loop's source.
-__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
+FB_AVX512_AUTOVEC
 void cell_row_avx512(const CellRow& r, std::size_t n) {
     cell_row(r, n);
 }

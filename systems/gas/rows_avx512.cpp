@@ -1,6 +1,7 @@
 // The gas step's row loops (predictor_row.hpp, gas_rows.hpp) compiled for AVX-512: the same
 // source as the baseline loops, inlined into functions with the AVX-512 target, where GCC
 // vectorises them.
+#include "engine/simd_kernel.hpp"
 #include "systems/gas/gas_rows.hpp"
 #include "systems/gas/predictor_row.hpp"
 
@@ -16,7 +17,7 @@ simd::Kernel gas_kernel() { return gas_switch.get(); }
 void set_gas_kernel(simd::Kernel k) { gas_switch.set(k); }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-#define FB_AVX512_ROWS __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
+#define FB_AVX512_ROWS FB_AVX512_AUTOVEC
 FB_AVX512_ROWS void predictor_row_avx512(int d, const PredictorRow& r, std::size_t n) {
     if (d == 0)
         predictor_row<0>(r, n);

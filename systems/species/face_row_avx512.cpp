@@ -1,5 +1,6 @@
 // The species face-flux rows (face_row.hpp) compiled for AVX-512: the same source as the
 // baseline loop, inlined into a function with the AVX-512 target, where GCC vectorises it.
+#include "engine/simd_kernel.hpp"
 #include "systems/species/face_row.hpp"
 
 #include <stdexcept>
@@ -14,7 +15,7 @@ simd::Kernel species_kernel() { return species_switch.get(); }
 void set_species_kernel(simd::Kernel k) { species_switch.set(k); }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
+FB_AVX512_AUTOVEC
 void face_row_avx512(bool average, const FaceRow& r, std::size_t n) {
     if (average)
         face_row<true>(r, n);
