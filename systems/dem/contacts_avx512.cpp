@@ -33,7 +33,6 @@ void set_contact_kernel(Kernel k) { contact_switch.set(k); }
 // nothing, and the tests compare every bit against the scalar loops.
 #define FB_AVX512_STAGE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), noipa))
 #define FB_AVX512_INLINE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline)) inline
-#define FB_AVX512_INLINE_LAMBDA __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline))
 
 namespace {
 
@@ -57,17 +56,16 @@ struct Chunk {
     alignas(64) double wi0[chunk_cap + lanes], wi1[chunk_cap + lanes], wi2[chunk_cap + lanes];
     alignas(64) double imi[chunk_cap + lanes];
     alignas(64) double s0[chunk_cap + lanes], s1[chunk_cap + lanes], s2[chunk_cap + lanes];
-    // evaluate()'s results, one 64-byte row per contact: F (3), n x F_t (3), and in the last
-    // 16 bytes the new spring as three floats (and a zero float), as it is stored.
-    alignas(64) double R[(chunk_cap + lanes) * acc_row];
+    alignas(64) double F0[chunk_cap + lanes], F1[chunk_cap + lanes], F2[chunk_cap + lanes];
+    alignas(64) double C0[chunk_cap + lanes], C1[chunk_cap + lanes], C2[chunk_cap + lanes];
 };
 
 // The row being accumulated, carried from one chunk to the next: its owner, the running sums
 // fi, ci of the scalar loop, and the owner's accumulators as they were at its first contact.
 struct Row {
     std::uint32_t i = ~std::uint32_t{0};
-    alignas(64) double sum[acc_row] = {};
-    alignas(64) double base[acc_row] = {};
+    __m128d sum[6] = {};
+    __m128d base[6] = {};
 };
 
 FB_AVX512_INLINE __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
@@ -79,31 +77,6 @@ FB_AVX512_INLINE __m512d dot(__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m
 }
 FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
-}
-
-// 8 x 8 transpose: r[k] holds lane k of each of the eight inputs (moves only, exact).
-FB_AVX512_INLINE void transpose8(const __m512d (&v)[8], __m512d (&r)[8]) {
-    const __m512d t0 = _mm512_unpacklo_pd(v[0], v[1]), t1 = _mm512_unpackhi_pd(v[0], v[1]);
-    const __m512d t2 = _mm512_unpacklo_pd(v[2], v[3]), t3 = _mm512_unpackhi_pd(v[2], v[3]);
-    const __m512d t4 = _mm512_unpacklo_pd(v[4], v[5]), t5 = _mm512_unpackhi_pd(v[4], v[5]);
-    const __m512d t6 = _mm512_unpacklo_pd(v[6], v[7]), t7 = _mm512_unpackhi_pd(v[6], v[7]);
-    const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t1, t3, 0x88);
-    const __m512d u2 = _mm512_shuffle_f64x2(t0, t2, 0xdd), u3 = _mm512_shuffle_f64x2(t1, t3, 0xdd);
-    const __m512d u4 = _mm512_shuffle_f64x2(t4, t6, 0x88), u5 = _mm512_shuffle_f64x2(t5, t7, 0x88);
-    const __m512d u6 = _mm512_shuffle_f64x2(t4, t6, 0xdd), u7 = _mm512_shuffle_f64x2(t5, t7, 0xdd);
-    r[0] = _mm512_shuffle_f64x2(u0, u4, 0x88);
-    r[1] = _mm512_shuffle_f64x2(u1, u5, 0x88);
-    r[2] = _mm512_shuffle_f64x2(u2, u6, 0x88);
-    r[3] = _mm512_shuffle_f64x2(u3, u7, 0x88);
-    r[4] = _mm512_shuffle_f64x2(u0, u4, 0xdd);
-    r[5] = _mm512_shuffle_f64x2(u1, u5, 0xdd);
-    r[6] = _mm512_shuffle_f64x2(u2, u6, 0xdd);
-    r[7] = _mm512_shuffle_f64x2(u3, u7, 0xdd);
-}
-
-// (-F, +c) of a row, lanes 6 and 7 zero: the partner's reaction (x - y is x + (-y) exactly).
-FB_AVX512_INLINE __m512d reaction(__m512d row) {
-    return _mm512_maskz_mul_pd(0x3f, row, _mm512_setr_pd(-1, -1, -1, 1, 1, 1, 0, 0));
 }
 
 // LinearSpringDashpot::evaluate on eight lanes, operation for operation, for the lanes of m:
@@ -219,26 +192,16 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
         __m512d ft0, ft1, ft2, f_n;
         const __mmask8 slide = lsd_lanes(law, dt, m, mu_f, n0, n1, n2, v0, v1, v2, delta, m_ab,
                                          s0, s1, s2, ft0, ft1, ft2, f_n);
-        // force = f_t - f_n n;  c = n x f_t; the spring rounded to float as it is stored
-        // (static_cast<float>: round to nearest), x y in one double's bits, z 0 in the next.
-        const __m512i pairs = _mm512_setr_epi32(0, 16, 1, 17, 2, 18, 3, 19, 4, 20, 5, 21, 6,
-                                                22, 7, 23);
-        const __m512 sf0 = _mm512_castps256_ps512(_mm512_cvtpd_ps(s0));
-        const __m512 sf1 = _mm512_castps256_ps512(_mm512_cvtpd_ps(s1));
-        const __m512 sf2 = _mm512_castps256_ps512(_mm512_cvtpd_ps(s2));
-        const __m512d cols[8] = {
-            sub(ft0, mul(f_n, n0)),
-            sub(ft1, mul(f_n, n1)),
-            sub(ft2, mul(f_n, n2)),
-            sub(mul(n1, ft2), mul(n2, ft1)),
-            sub(mul(n2, ft0), mul(n0, ft2)),
-            sub(mul(n0, ft1), mul(n1, ft0)),
-            _mm512_castps_pd(_mm512_permutex2var_ps(sf0, pairs, sf1)),
-            _mm512_castps_pd(_mm512_permutex2var_ps(sf2, pairs, _mm512_setzero_ps()))};
-        __m512d rows[8];
-        transpose8(cols, rows);
-        for (int r = 0; r < lanes; ++r) // lanes past n land in the chunk's spare rows
-            _mm512_store_pd(c.R + acc_row * std::size_t(k + r), rows[r]);
+        _mm512_storeu_pd(c.s0 + k, s0); // written to the history by accumulate()
+        _mm512_storeu_pd(c.s1 + k, s1);
+        _mm512_storeu_pd(c.s2 + k, s2);
+        // force = f_t - f_n n;  c = n x f_t
+        _mm512_storeu_pd(c.F0 + k, sub(ft0, mul(f_n, n0)));
+        _mm512_storeu_pd(c.F1 + k, sub(ft1, mul(f_n, n1)));
+        _mm512_storeu_pd(c.F2 + k, sub(ft2, mul(f_n, n2)));
+        _mm512_storeu_pd(c.C0 + k, sub(mul(n1, ft2), mul(n2, ft1)));
+        _mm512_storeu_pd(c.C1 + k, sub(mul(n2, ft0), mul(n0, ft2)));
+        _mm512_storeu_pd(c.C2 + k, sub(mul(n0, ft1), mul(n1, ft0)));
         // delta / min(d_i, d_j), with d = 2 r exactly
         const __m512d ratio =
             _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
@@ -257,41 +220,58 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
 // have larger indices), and the row's total is stored by a masked store at the contact where
 // the next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a
 // row that goes on in the next chunk is stored once more at its true end. A branch on "new
-// row" mispredicted about once per particle. All of a contact's sums are one 64-byte row of
-// acc (lanes 0-5; 6 and 7 stay zero), so each is one load and one store.
+// row" mispredicted about once per particle.
 FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
                                 std::size_t direct_end, Row& row_io) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
-    alignas(64) static constexpr double zeros[acc_row] = {};
+    double* const acc[6] = {a.f0, a.f1, a.f2, a.t0, a.t1, a.t2};
+    const __m128d zero = _mm_setzero_pd();
     std::uint32_t prev = row_io.i;
-    __m512d sum = _mm512_load_pd(row_io.sum), base = _mm512_load_pd(row_io.base);
+    __m128d sum[6], base[6];
+    for (int k = 0; k < 6; ++k) {
+        sum[k] = row_io.sum[k];
+        base[k] = row_io.base[k];
+    }
     for (int q = 0; q < n; ++q) {
-        const std::uint32_t i = c.i[q], j = c.j[q], e = c.e[q];
-        const bool first = i != prev;
-        const auto k_first = static_cast<__mmask8>(first ? 0xff : 0);
-        const auto k_last = static_cast<__mmask8>(c.i[q + 1] != i ? 0xff : 0);
+        const std::uint32_t i = c.i[q], j = c.j[q];
+        const __mmask8 first = static_cast<__mmask8>(i != prev);
+        const __mmask8 last = static_cast<__mmask8>(c.i[q + 1] != i);
         prev = i;
-        const __m512d r = _mm512_load_pd(c.R + acc_row * std::size_t(q));
-        _mm_mask_storeu_ps(a.spring + 3 * std::size_t{e}, 0x7,
-                           _mm512_extractf32x4_ps(_mm512_castpd_ps(r), 3));
-        if (j < direct_end) { // f_j -= F, t_j += c
-            double* p = a.acc + acc_row * std::size_t{j};
-            _mm512_store_pd(p, add(_mm512_load_pd(p), reaction(r)));
+        const double F0 = c.F0[q], F1 = c.F1[q], F2 = c.F2[q];
+        const double C0 = c.C0[q], C1 = c.C1[q], C2 = c.C2[q];
+        float* spring = a.spring + 3 * std::size_t{c.e[q]};
+        spring[0] = static_cast<float>(c.s0[q]);
+        spring[1] = static_cast<float>(c.s1[q]);
+        spring[2] = static_cast<float>(c.s2[q]);
+        if (j < direct_end) {
+            a.f0[j] -= F0;
+            a.f1[j] -= F1;
+            a.f2[j] -= F2;
+            a.t0[j] += C0;
+            a.t1[j] += C1;
+            a.t2[j] += C2;
         } else {
-            _mm512_mask_storeu_pd(a.crossing + 6 * std::size_t{a.slot[e]}, 0x3f, r);
+            double* s = a.crossing + 6 * std::size_t{a.slot[c.e[q]]};
+            s[0] = F0;
+            s[1] = F1;
+            s[2] = F2;
+            s[3] = C0;
+            s[4] = C1;
+            s[5] = C2;
         }
-        // The owner's accumulator is read from its row only at the row's first contact (the
-        // other contacts read a row of zeros and keep base), so no load waits on the masked
-        // store of the contact before.
-        const double* src = first ? a.acc + acc_row * std::size_t{i} : zeros;
-        base = _mm512_mask_mov_pd(base, k_first, _mm512_load_pd(src));
-        // fi = 0 at the row's start, then fi += (F, c): (first ? +0 : fi) + r
-        sum = _mm512_maskz_add_pd(0x3f, _mm512_maskz_mov_pd(__mmask8(~k_first), sum), r);
-        _mm512_mask_store_pd(a.acc + acc_row * std::size_t{i}, k_last, add(base, sum));
+        const double v[6] = {F0, F1, F2, C0, C1, C2};
+        for (int k = 0; k < 6; ++k) {
+            base[k] = _mm_mask_mov_pd(base[k], first, _mm_load_sd(acc[k] + i));
+            // fi = 0 at the row's start, then fi += F: (first ? +0 : fi) + F
+            sum[k] = _mm_add_sd(_mm_mask_mov_pd(sum[k], first, zero), _mm_set_sd(v[k]));
+            _mm_mask_store_sd(acc[k] + i, last, _mm_add_sd(base[k], sum[k])); // f[i] += fi
+        }
     }
     row_io.i = prev;
-    _mm512_store_pd(row_io.sum, sum);
-    _mm512_store_pd(row_io.base, base);
+    for (int k = 0; k < 6; ++k) {
+        row_io.sum[k] = sum[k];
+        row_io.base[k] = base[k];
+    }
 }
 
 // The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
@@ -427,40 +407,6 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         accumulate(c, cnt, a, direct_end, row);
     }
     return acc;
-}
-
-FB_AVX512 void lsd_partners_avx512(const double* acc, const std::uint32_t* rev_offset,
-                                   const double* crossing, const double* dia, double* const f[3],
-                                   double* const t[3], std::size_t begin, std::size_t end) {
-    const __m512d half = _mm512_set1_pd(0.5);
-    // Row j with its crossing slots: fj -= q[0..2], cj += q[3..5], in slot order.
-    auto summed = [&](std::size_t j) FB_AVX512_INLINE_LAMBDA {
-        __m512d r = _mm512_load_pd(acc + acc_row * j);
-        for (std::uint32_t k = rev_offset[j]; k != rev_offset[j + 1]; ++k)
-            r = add(r, reaction(_mm512_maskz_loadu_pd(0x3f, crossing + 6 * std::size_t{k})));
-        return r;
-    };
-    std::size_t j = begin;
-    for (; j + lanes <= end; j += lanes) { // eight rows, transposed into the columns
-        __m512d rows[8], cols[8];
-        for (int k = 0; k < lanes; ++k)
-            rows[k] = summed(j + std::size_t(k));
-        transpose8(rows, cols);
-        const __m512d rj = mul(half, _mm512_loadu_pd(dia + j)); // rj = 0.5 d_j
-        for (int k = 0; k < 3; ++k) {
-            _mm512_storeu_pd(f[k] + j, cols[k]);
-            _mm512_storeu_pd(t[k] + j, mul(rj, cols[3 + k]));
-        }
-    }
-    for (; j < end; ++j) {
-        alignas(64) double r[acc_row];
-        _mm512_store_pd(r, summed(j));
-        const double rj = 0.5 * dia[j];
-        for (int k = 0; k < 3; ++k) {
-            f[k][j] = r[k];
-            t[k][j] = rj * r[3 + k];
-        }
-    }
 }
 
 namespace {
@@ -613,8 +559,6 @@ ContactStats lsd_walls_avx512(const WallArrays&, const LsdConstants&, double,
                               ContactStats acc) {
     return acc; // never called
 }
-void lsd_partners_avx512(const double*, const std::uint32_t*, const double*, const double*,
-                         double* const*, double* const*, std::size_t, std::size_t) {} // never called
 #endif
 
 } // namespace fb::dem::simd

@@ -5,8 +5,7 @@
 // contact's chain of roots and divisions (normal -> spring projection -> Coulomb -> force) and
 // on a mispredicted "touching?" branch for every other list entry; here the touching entries of
 // a chunk of rows are first compacted (no branch), then evaluated in 8-wide vectors, then their
-// forces are summed by one pass in list order, a contact at a time, each contact's force,
-// torque arm and spring one 64-byte row and each particle's sums one 64-byte row (BlockArrays::acc).
+// forces are summed by one scalar pass in list order.
 //
 // The arithmetic is the scalar loop's, operation for operation, in the same order, with IEEE
 // roots and divisions and no fused multiply-add (-ffp-contract=off), and the sums are taken in
@@ -49,14 +48,8 @@ struct BlockArrays {
     float* spring;           // 3 per list entry
     std::uint8_t* touching;  // 1 per list entry
     double* crossing;        // 6 per crossing slot
-    // The accumulators of the vector loop, one 64-byte row per particle: F (3), the sum of
-    // n x F_t (3), two zeros. A contact adds its reaction to its partner with one load and one
-    // store instead of six of each into six columns; lsd_partners_avx512 writes the columns.
-    double* acc;
+    double *f0, *f1, *f2, *t0, *t1, *t2;
 };
-
-// Doubles per particle in BlockArrays::acc.
-inline constexpr std::size_t acc_row = 8;
 
 // Rows [begin, end): a partner below direct_end takes its reaction straight into its accumulator,
 // one at or past it into its crossing slot (ParticleContacts: the caller clears the accumulators
@@ -64,14 +57,6 @@ inline constexpr std::size_t acc_row = 8;
 [[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a, const LsdConstants& law,
                                             double dt, std::size_t begin, std::size_t end,
                                             std::size_t direct_end, ContactStats acc);
-
-// Pass 2 of ParticleContacts for the vector loop, over partners [begin, end): the crossing slots
-// of each (rev_offset, in increasing slot order) subtracted from its force and added to its
-// torque sum in acc, as the scalar pass does, then the columns written: F, and the torque
-// r_j times its sum. Bit-identical to the scalar pass over the same sums.
-void lsd_partners_avx512(const double* acc, const std::uint32_t* rev_offset,
-                         const double* crossing, const double* dia, double* const f[3],
-                         double* const t[3], std::size_t begin, std::size_t end);
 
 // The particle-wall loop of WallLoop (wall_contacts.hpp) for the same law, over near-wall particles
 // near[begin, end), each against the walls of its near_walls bits: the scalar loop's arithmetic

@@ -46,7 +46,6 @@
 #include "systems/dem/wall_contacts.hpp"
 
 #include <tbb/blocked_range.h>
-#include <tbb/cache_aligned_allocator.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -120,11 +119,6 @@ public:
         std::uint8_t* touching = hist.touching.data();
         double* pf = pair_.data();
 
-        // The vector loop sums into rows of acc_ (contacts_avx512.hpp) and its pass 2 writes
-        // the force and torque columns.
-        if (avx512_ && acc_.size() != simd::acc_row * n)
-            acc_.assign(simd::acc_row * n, 0.0);
-        double* const acc_rows = acc_.data();
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
         // One contact block, rows [begin, end): the partners below direct_end (this block and the
@@ -154,8 +148,9 @@ public:
             const double h = dt;
             if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
                 if (avx512_) {
-                    const simd::BlockArrays a{x0,  x1, x2, u0, u1,  u2, w0, w1, w2, dia, im, o,
-                                              nbr, sl, row_of_.data(), spr, tch, buf, acc_rows};
+                    const simd::BlockArrays a{x0, x1, x2, u0,  u1,  u2,  w0,  w1, w2,
+                                              dia, im, o,  nbr, sl, row_of_.data(), spr, tch,
+                                              buf, f0, f1, f2, t0, t1, t2};
                     const Law& l = laws[0];
                     return simd::lsd_block_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
                                                   h, begin, end, direct_end, acc);
@@ -238,10 +233,6 @@ public:
         };
         const std::uint32_t* roff = nl.rev_offset.data();
         auto partners = [&](std::size_t b, std::size_t end) {
-            if (avx512_) {
-                simd::lsd_partners_avx512(acc_rows, roff, pf, dp, fp, tp, b, end);
-                return;
-            }
             for (std::size_t j = b; j != end; ++j) {
                 Vec3 fj{fp[0][j], fp[1][j], fp[2][j]};
                 Vec3 cj{tp[0][j], tp[1][j], tp[2][j]};
@@ -274,10 +265,6 @@ public:
         const std::size_t block = nl.block;
         const std::size_t blocks = (n + block - 1) / block;
         auto zero = [&](std::size_t begin, std::size_t end) {
-            if (avx512_) {
-                std::fill(acc_rows + simd::acc_row * begin, acc_rows + simd::acc_row * end, 0.0);
-                return;
-            }
             for (int k = 0; k < 3; ++k) {
                 std::fill(fp[k] + begin, fp[k] + end, 0.0);
                 std::fill(tp[k] + begin, tp[k] + end, 0.0);
@@ -325,7 +312,6 @@ private:
     bool avx512_ = false;
     WallLoop<Law> walls_;
     std::vector<std::uint32_t> row_of_; // owner row per list entry (the vector loop's)
-    std::vector<double, tbb::cache_aligned_allocator<double>> acc_; // the vector loop's sums
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
