@@ -97,7 +97,7 @@ public:
             pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
             if (avx512_) { // the owner of every entry, so the vector loop needs no row search
-                row_of_.resize(nl.index.size() + 8);
+                row_of_.resize(nl.index.size());
                 for (std::size_t i = 0; i < n; ++i)
                     std::fill(row_of_.begin() + nl.offset[i], row_of_.begin() + nl.offset[i + 1],
                               static_cast<std::uint32_t>(i));
