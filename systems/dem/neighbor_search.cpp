@@ -98,10 +98,19 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
             for (int by = std::max(0, b[1] - 1); by <= std::min(g.n[1] - 1, b[1] + 1); ++by)
                 for (int bx = std::max(0, b[0] - 1); bx <= std::min(g.n[0] - 1, b[0] + 1); ++bx) {
                     const std::size_t c = bx + g.n[0] * (by + static_cast<std::size_t>(g.n[1]) * bz);
-                    for (std::uint32_t q = start[c]; q != start[c + 1]; ++q) {
+                    // Half list: the pair belongs to its smaller index. A bin lists its particles
+                    // in increasing index, so those above i are a suffix of it, and a bin whose
+                    // last index is not above i is passed over with one test. The periodic
+                    // spatial sort orders the particles by these bins, so between sorts that is
+                    // nearly every bin before i's own in the 27 (same list, fewer visits).
+                    const std::uint32_t q_end = start[c + 1];
+                    if (q_end == start[c] || sorted[q_end - 1] <= i)
+                        continue;
+                    std::uint32_t q = start[c];
+                    while (sorted[q] <= i)
+                        ++q;
+                    for (; q != q_end; ++q) {
                         const std::uint32_t j = sorted[q];
-                        if (j <= i) // half list: the pair belongs to its smaller index
-                            continue;
                         const double dx = ref(j, 0) - xi, dy = ref(j, 1) - yi,
                                      dz = ref(j, 2) - zi;
                         const double touch = ri + 0.5 * diameter[j];
