@@ -91,8 +91,13 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     }
     // Two passes over the same candidates: count, then fill at the prefix-summed offsets.
     auto visit = [&](std::size_t i, auto&& emit) {
-        const double xi = ref(i, 0), yi = ref(i, 1), zi = ref(i, 2);
-        const double ri = 0.5 * diameter[i];
+        // Raw pointers in locals: through the spans and vectors captured by reference, each was
+        // reloaded after every push_back of the caller (a store that may alias them).
+        const double *const x0 = ref.comp(0), *const x1 = ref.comp(1), *const x2 = ref.comp(2);
+        const double* const dia = diameter.comp(0);
+        const std::uint32_t *const st = start.data(), *const srt = sorted.data();
+        const double xi = x0[i], yi = x1[i], zi = x2[i];
+        const double ri = 0.5 * dia[i];
         const auto b = g.bin3(xi, yi, zi);
         for (int bz = std::max(0, b[2] - 1); bz <= std::min(g.n[2] - 1, b[2] + 1); ++bz)
             for (int by = std::max(0, b[1] - 1); by <= std::min(g.n[1] - 1, b[1] + 1); ++by)
@@ -103,17 +108,16 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                     // last index is not above i is passed over with one test. The periodic
                     // spatial sort orders the particles by these bins, so between sorts that is
                     // nearly every bin before i's own in the 27 (same list, fewer visits).
-                    const std::uint32_t q_end = start[c + 1];
-                    if (q_end == start[c] || sorted[q_end - 1] <= i)
+                    const std::uint32_t q_end = st[c + 1];
+                    if (q_end == st[c] || srt[q_end - 1] <= i)
                         continue;
-                    std::uint32_t q = start[c];
-                    while (sorted[q] <= i)
+                    std::uint32_t q = st[c];
+                    while (srt[q] <= i)
                         ++q;
                     for (; q != q_end; ++q) {
-                        const std::uint32_t j = sorted[q];
-                        const double dx = ref(j, 0) - xi, dy = ref(j, 1) - yi,
-                                     dz = ref(j, 2) - zi;
-                        const double touch = ri + 0.5 * diameter[j];
+                        const std::uint32_t j = srt[q];
+                        const double dx = x0[j] - xi, dy = x1[j] - yi, dz = x2[j] - zi;
+                        const double touch = ri + 0.5 * dia[j];
                         const double cut = touch + skin, d2 = dx * dx + dy * dy + dz * dz;
                         if (d2 < cut * cut)
                             emit(j, d2 < touch * touch);
