@@ -89,7 +89,7 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
         for (std::size_t i = 0; i < n; ++i)
             sorted[fill[bin_of[i]]++] = static_cast<std::uint32_t>(i);
     }
-    // Two passes over the same candidates: count, then fill at the prefix-summed offsets.
+    // The candidates of particle i within reach (d_i/2 + d_j/2 + skin), in bin order, to emit.
     auto visit = [&](std::size_t i, auto&& emit) {
         // Raw pointers in locals: through the spans and vectors captured by reference, each was
         // reloaded after every push_back of the caller (a store that may alias them).
