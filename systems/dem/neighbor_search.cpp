@@ -1,6 +1,8 @@
 #include "systems/dem/neighbor_search.hpp"
 
 #include "engine/parallel.hpp"
+#include "systems/dem/contacts_avx512.hpp"
+#include "systems/dem/neighbor_avx512.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
@@ -66,6 +68,32 @@ double max_displacement2(FieldSpan<const double, 3> x, FieldSpan<const double, 3
     return tbb::parallel_reduce(all, 0.0, block, max_keeping_nan);
 }
 
+namespace {
+// The scalar twin of simd::candidates_avx512 (neighbor_avx512.hpp): the same list, entry for
+// entry. d2 = dx dx + dy dy + dz dz against (r_i + d_j/2 + skin)^2 and (r_i + d_j/2)^2.
+std::uint64_t scalar_candidates(const simd::CandidateProbe& p, const std::uint32_t* q0,
+                                const std::uint32_t* q1, int ranges, std::uint32_t* touch,
+                                std::uint32_t* apart) {
+    std::uint32_t nt = 0, na = 0;
+    for (int k = 0; k < ranges; ++k)
+        for (std::uint32_t q = q0[k]; q != q1[k]; ++q) {
+            const std::uint32_t j = p.sorted[q];
+            if (j <= p.i) // half list: the pair belongs to its smaller index
+                continue;
+            const double dx = p.x0[j] - p.x, dy = p.x1[j] - p.y, dz = p.x2[j] - p.z;
+            const double tch = p.r + 0.5 * p.dia[j];
+            const double cut = tch + p.skin, d2 = dx * dx + dy * dy + dz * dz;
+            if (d2 < cut * cut) {
+                if (d2 < tch * tch)
+                    touch[nt++] = j;
+                else
+                    apart[na++] = j;
+            }
+        }
+    return std::uint64_t{nt} | (std::uint64_t{na} << 32);
+}
+} // namespace
+
 void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                          FieldSpan<const double, 1> diameter, const Domain& dom,
                          const Walls* walls, const std::uint8_t* wall_mask) {
@@ -89,70 +117,67 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
         for (std::size_t i = 0; i < n; ++i)
             sorted[fill[bin_of[i]]++] = static_cast<std::uint32_t>(i);
     }
-    // The candidates of particle i within reach (d_i/2 + d_j/2 + skin), in bin order, to emit.
-    auto visit = [&](std::size_t i, auto&& emit) {
-        // Raw pointers in locals: through the spans and vectors captured by reference, each was
-        // reloaded after every push_back of the caller (a store that may alias them).
-        const double *const x0 = ref.comp(0), *const x1 = ref.comp(1), *const x2 = ref.comp(2);
-        const double* const dia = diameter.comp(0);
-        const std::uint32_t *const st = start.data(), *const srt = sorted.data();
-        const double xi = x0[i], yi = x1[i], zi = x2[i];
-        const double ri = 0.5 * dia[i];
-        const auto b = g.bin3(xi, yi, zi);
-        for (int bz = std::max(0, b[2] - 1); bz <= std::min(g.n[2] - 1, b[2] + 1); ++bz)
-            for (int by = std::max(0, b[1] - 1); by <= std::min(g.n[1] - 1, b[1] + 1); ++by)
-                for (int bx = std::max(0, b[0] - 1); bx <= std::min(g.n[0] - 1, b[0] + 1); ++bx) {
-                    const std::size_t c = bx + g.n[0] * (by + static_cast<std::size_t>(g.n[1]) * bz);
-                    // Half list: the pair belongs to its smaller index. A bin lists its particles
-                    // in increasing index, so those above i are a suffix of it, and a bin whose
-                    // last index is not above i is passed over with one test. The periodic
-                    // spatial sort orders the particles by these bins, so between sorts that is
-                    // nearly every bin before i's own in the 27 (same list, fewer visits).
-                    const std::uint32_t q_end = st[c + 1];
-                    if (q_end == st[c] || srt[q_end - 1] <= i)
-                        continue;
-                    std::uint32_t q = st[c];
-                    while (srt[q] <= i)
-                        ++q;
-                    for (; q != q_end; ++q) {
-                        const std::uint32_t j = srt[q];
-                        const double dx = x0[j] - xi, dy = x1[j] - yi, dz = x2[j] - zi;
-                        const double touch = ri + 0.5 * dia[j];
-                        const double cut = touch + skin, d2 = dx * dx + dy * dy + dz * dz;
-                        if (d2 < cut * cut)
-                            emit(j, d2 < touch * touch);
-                    }
-                }
-    };
     // One visit per particle: each chunk of rows collects its rows into its own buffer (the
     // counts go to offset), then the chunks are copied in place after the prefix sum. (It was
     // two visits, count then fill: the candidate loop twice. In a bubbling A bed the list is
-    // rebuilt every ~70 particle steps and the visits were most of a rebuild.)
+    // rebuilt every ~20-70 particle steps and the visits were most of a rebuild.)
     // Each row holds the pairs touching at the build first, then the others (each group in bin
     // order). The contact loop branches on "touches" per entry; most contacts last many steps, so
     // in this order its branch goes taken ... taken, not taken ... not taken along a row instead
     // of at random, and a misprediction (which also discards the work of the following entries
     // in flight) comes about once a row.
+    // The candidates of particle i: the 27 bins around its own, taken as 9 ranges of `sorted`
+    // (the three bins of a (z, y) row are consecutive, the bins being numbered x fastest), in
+    // the order z, y, then x and index. A bin lists its particles in increasing index.
+    const bool vector = simd::contact_kernel() == simd::Kernel::avx512;
     constexpr std::size_t chunk = 1024;
     const std::size_t chunks = (n + chunk - 1) / chunk;
     std::vector<std::vector<std::uint32_t>> rows(chunks);
     nl.offset.assign(n + 1, 0);
     auto fill_chunk = [&](std::size_t k) {
+        // Raw pointers in locals: through the spans and vectors captured by reference, each was
+        // reloaded after every store of the loop (a store that may alias them).
+        simd::CandidateProbe p{ref.comp(0), ref.comp(1), ref.comp(2), diameter.comp(0),
+                               sorted.data(), 0, 0, 0, 0, skin, 0};
+        const std::uint32_t* const st = start.data();
         std::vector<std::uint32_t>& out = rows[k];
         std::vector<std::uint32_t> later; // this row's pairs that do not touch yet
-        out.clear();
+        std::size_t used = 0;
+        auto room = [](std::vector<std::uint32_t>& v, std::size_t need) {
+            if (v.size() < need)
+                v.resize(std::max(2 * v.size(), need));
+        };
         for (std::size_t i = k * chunk, end = std::min(n, (k + 1) * chunk); i < end; ++i) {
-            const std::size_t first = out.size();
-            later.clear();
-            visit(i, [&](std::uint32_t j, bool touching) {
-                if (touching)
-                    out.push_back(j);
-                else
-                    later.push_back(j);
-            });
-            out.insert(out.end(), later.begin(), later.end());
-            nl.offset[i + 1] = static_cast<std::uint32_t>(out.size() - first);
+            p.x = p.x0[i];
+            p.y = p.x1[i];
+            p.z = p.x2[i];
+            p.r = 0.5 * p.dia[i];
+            p.i = static_cast<std::uint32_t>(i);
+            const auto b = g.bin3(p.x, p.y, p.z);
+            const int x_lo = std::max(0, b[0] - 1), x_hi = std::min(g.n[0] - 1, b[0] + 1);
+            std::uint32_t q0[9], q1[9];
+            int ranges = 0;
+            std::size_t len = 0;
+            for (int bz = std::max(0, b[2] - 1); bz <= std::min(g.n[2] - 1, b[2] + 1); ++bz)
+                for (int by = std::max(0, b[1] - 1); by <= std::min(g.n[1] - 1, b[1] + 1); ++by) {
+                    const std::size_t row = g.n[0] * (by + static_cast<std::size_t>(g.n[1]) * bz);
+                    q0[ranges] = st[row + x_lo];
+                    q1[ranges] = st[row + x_hi + 1];
+                    len += q1[ranges] - q0[ranges];
+                    ++ranges;
+                }
+            room(out, used + len + 8);
+            room(later, len + 8);
+            const std::uint64_t c =
+                vector ? simd::candidates_avx512(p, q0, q1, ranges, out.data() + used, later.data())
+                       : scalar_candidates(p, q0, q1, ranges, out.data() + used, later.data());
+            const std::size_t touching = c & 0xffffffffu, apart = c >> 32;
+            std::copy(later.begin(), later.begin() + static_cast<std::ptrdiff_t>(apart),
+                      out.begin() + static_cast<std::ptrdiff_t>(used + touching));
+            used += touching + apart;
+            nl.offset[i + 1] = static_cast<std::uint32_t>(touching + apart);
         }
+        out.resize(used);
     };
     parallel_for_blocks(
         chunks,

@@ -91,8 +91,10 @@ FirstStep shuffled_lattice_first_step(Rig& r, std::array<std::size_t, 3> cells, 
 } // namespace
 
 // Why: a missing pair is a missed contact; the per-pair cutoff r_i + r_j + skin must be honoured
-// for a polydisperse bed. Each row lists the pairs touching at the build first.
-TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
+// for a polydisperse bed. Each row lists the pairs touching at the build first. Both candidate
+// loops (scalar and AVX-512, neighbor_avx512.hpp) are checked, and they must give the same list
+// entry for entry: the order of the list is the order of the force sums.
+static void check_brute_force_list(dem::NeighborList* out) {
     const Domain dom{{0, 0, 0}, {0.004, 0.003, 0.005}};
     const std::size_t n = 600;
     Rig r(geldart_b_material(), n, 1e-6, {true, true, true, true, true, false}, {0, 0, -9.81}, dom,
@@ -138,6 +140,23 @@ TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
     CHECK(nl.pairs() == expected);
     CHECK(expected > n);        // dense enough to mean something
     CHECK(touching_rows > n / 4); // and with touching pairs to order
+    *out = nl;
+}
+
+TEST_CASE("neighbour list equals the brute-force pair set (polydisperse)") {
+    const dem::simd::Kernel before = dem::simd::contact_kernel();
+    dem::NeighborList scalar, vector;
+    dem::simd::set_contact_kernel(dem::simd::Kernel::scalar);
+    check_brute_force_list(&scalar);
+    if (dem::simd::avx512_supported()) {
+        dem::simd::set_contact_kernel(dem::simd::Kernel::avx512);
+        check_brute_force_list(&vector);
+        CHECK(vector.offset == scalar.offset);
+        CHECK(vector.index == scalar.index);
+    } else {
+        MESSAGE("this CPU has no AVX-512: only the scalar candidate loop exists here");
+    }
+    dem::simd::set_contact_kernel(before);
 }
 
 // Why: the tangential spring must follow its contact when the particle arrays are reordered, and
