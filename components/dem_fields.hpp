@@ -175,12 +175,15 @@ struct ContactHistory {
     std::vector<float> spring;            // [3 e + c]
     std::vector<std::uint8_t> touching;   // per entry: 1 while in contact
     std::uint64_t aligned_to = unaligned; // NeighborList::generation of the layout
+    std::vector<float> spare_spring;          // align()'s next layout (no state between calls)
+    std::vector<std::uint8_t> spare_touching; // likewise
 
     [[nodiscard]] std::size_t size() const noexcept { return offset.size() - 1; }
 
     [[nodiscard]] std::size_t bytes() const noexcept {
-        return offset.capacity() * 4 + partner.capacity() * 4 + spring.capacity() * sizeof(float) +
-               touching.capacity();
+        return offset.capacity() * 4 + partner.capacity() * 4 +
+               (spring.capacity() + spare_spring.capacity()) * sizeof(float) +
+               touching.capacity() + spare_touching.capacity();
     }
 
     // An empty history for n particles.
@@ -200,17 +203,31 @@ struct ContactHistory {
     }
 
     // Maps the touching pairs onto the layout of the list (offset, index) of `generation`.
-    void align(const std::vector<std::uint32_t>& l_offset, const std::vector<std::uint32_t>& l_index,
-               std::uint64_t generation) {
+    // for_rows(n, body) runs body(begin, end) over the rows [0, n), in any split (each row is
+    // independent): ParticleContacts passes its parallel loop. The new layout is built in the
+    // spare buffers (kept between builds: no allocation, no page faults, and the zeroing is done
+    // by the row loop), which then change places with the current ones.
+    template <class ForRows>
+    void align(const std::vector<std::uint32_t>& l_offset,
+               const std::vector<std::uint32_t>& l_index, std::uint64_t generation,
+               ForRows&& for_rows) {
         const std::size_t n = l_offset.size() - 1;
-        std::vector<float> s(3 * l_index.size(), 0.0f);
-        std::vector<std::uint8_t> t(l_index.size(), 0);
-        if (size() == n)
-            for (std::size_t i = 0; i < n; ++i)
+        const bool had = size() == n;
+        spare_spring.resize(3 * l_index.size());
+        spare_touching.resize(l_index.size());
+        float* const s = spare_spring.data();
+        std::uint8_t* const t = spare_touching.data();
+        for_rows(n, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) {
+                const std::uint32_t lo = l_offset[i], hi = l_offset[i + 1];
+                std::fill(s + 3 * std::size_t{lo}, s + 3 * std::size_t{hi}, 0.0f);
+                std::fill(t + lo, t + hi, std::uint8_t{0});
+                if (!had)
+                    continue;
                 for (std::uint32_t q = offset[i]; q != offset[i + 1]; ++q) {
                     if (!touching[q])
                         continue;
-                    for (std::uint32_t e = l_offset[i]; e != l_offset[i + 1]; ++e)
+                    for (std::uint32_t e = lo; e != hi; ++e)
                         if (l_index[e] == partner[q]) {
                             t[e] = 1;
                             for (int k = 0; k < 3; ++k)
@@ -218,11 +235,23 @@ struct ContactHistory {
                             break;
                         }
                 }
+            }
+        });
         offset = l_offset;
-        partner = l_index;
-        spring = std::move(s);
-        touching = std::move(t);
+        partner.resize(l_index.size());
+        for_rows(n, [&](std::size_t begin, std::size_t end) {
+            std::copy(l_index.begin() + l_offset[begin], l_index.begin() + l_offset[end],
+                      partner.begin() + l_offset[begin]);
+        });
+        spring.swap(spare_spring);
+        touching.swap(spare_touching);
         aligned_to = generation;
+    }
+
+    void align(const std::vector<std::uint32_t>& l_offset,
+               const std::vector<std::uint32_t>& l_index, std::uint64_t generation) {
+        align(l_offset, l_index, generation,
+              [](std::size_t n, auto&& body) { body(std::size_t{0}, n); });
     }
 
     // Applies a particle permutation or removal: new_to_old[i] is the old index of new i. Partners

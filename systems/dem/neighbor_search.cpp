@@ -104,12 +104,16 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     const double skin = nl.skin;
     const BinGrid g(dom, d_max + skin, 4 * n + 64);
     // Counting sort of particles into bins (stable: index order inside a bin).
+    // The bins in parallel (the floors are most of it), the counts and the scatter in order.
     std::vector<std::uint32_t> bin_of(n), start(g.bins() + 1, 0), sorted(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        const auto b = g.bin3(ref(i, 0), ref(i, 1), ref(i, 2));
-        bin_of[i] = static_cast<std::uint32_t>(b[0] + g.n[0] * (b[1] + g.n[1] * b[2]));
+    parallel_for_blocks(n, [&](std::size_t b0, std::size_t e0) {
+        for (std::size_t i = b0; i < e0; ++i) {
+            const auto b = g.bin3(ref(i, 0), ref(i, 1), ref(i, 2));
+            bin_of[i] = static_cast<std::uint32_t>(b[0] + g.n[0] * (b[1] + g.n[1] * b[2]));
+        }
+    });
+    for (std::size_t i = 0; i < n; ++i)
         ++start[bin_of[i] + 1];
-    }
     for (std::size_t b = 0; b < g.bins(); ++b)
         start[b + 1] += start[b];
     {
@@ -132,8 +136,34 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     const bool vector = simd::contact_kernel() == simd::Kernel::avx512;
     constexpr std::size_t chunk = 1024;
     const std::size_t chunks = (n + chunk - 1) / chunk;
-    std::vector<std::vector<std::uint32_t>> rows(chunks);
+    std::vector<std::vector<std::uint32_t>> rows(chunks), near(chunks), crossing(chunks);
+    std::vector<std::vector<std::uint8_t>> near_bits(chunks);
     nl.offset.assign(n + 1, 0);
+    // Particles that can reach a wall before the next build (or still hold a wall spring), per
+    // chunk, in index order. A wall whose contact bit is set is kept whatever the gap: its
+    // spring must be reset by the wall loop when the contact ends.
+    auto near_walls = [&](std::size_t k) {
+        near[k].clear();
+        near_bits[k].clear();
+        if (!walls)
+            return;
+        for (std::size_t i = k * chunk, end = std::min(n, (k + 1) * chunk); i < end; ++i) {
+            const double reach = 0.5 * diameter[i] + skin;
+            unsigned bits = wall_mask ? wall_mask[i] : 0u;
+            for (int w = 0; w < 6; ++w) {
+                if (!walls->present[w])
+                    continue;
+                const int a = w / 2;
+                const double gap = (w % 2) ? dom.hi[a] - ref(i, a) : ref(i, a) - dom.lo[a];
+                if (gap < reach)
+                    bits |= 1u << w;
+            }
+            if (bits != 0) {
+                near[k].push_back(static_cast<std::uint32_t>(i));
+                near_bits[k].push_back(static_cast<std::uint8_t>(bits));
+            }
+        }
+    };
     auto fill_chunk = [&](std::size_t k) {
         // Raw pointers in locals: through the spans and vectors captured by reference, each was
         // reloaded after every store of the loop (a store that may alias them).
@@ -182,63 +212,60 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     parallel_for_blocks(
         chunks,
         [&](std::size_t b, std::size_t e) {
-            for (std::size_t k = b; k < e; ++k)
+            for (std::size_t k = b; k < e; ++k) {
                 fill_chunk(k);
+                near_walls(k);
+            }
         },
         1);
     for (std::size_t i = 0; i < n; ++i)
         nl.offset[i + 1] += nl.offset[i];
     nl.index.resize(nl.offset[n]);
+    nl.rev_pos.resize(nl.index.size());
+    // Transpose of the entries whose partner lies past the block after their owner's (the
+    // contact loop adds the others straight into the partner): those that name partner j get
+    // consecutive slots, in increasing e. Each chunk copies its rows in place and lists its
+    // crossing entries (few: a block is a run of bin layers after the spatial sort), in
+    // increasing e; the slots are then given in chunk order, so in increasing e overall.
+    nl.block = contact_block(n);
+    const std::uint64_t blk = nl.block;
     parallel_for_blocks(
         chunks,
         [&](std::size_t b, std::size_t e) {
-            for (std::size_t k = b; k < e; ++k)
-                std::copy(rows[k].begin(), rows[k].end(), nl.index.begin() + nl.offset[k * chunk]);
+            for (std::size_t k = b; k < e; ++k) {
+                const std::uint32_t base = nl.offset[k * chunk];
+                std::copy(rows[k].begin(), rows[k].end(), nl.index.begin() + base);
+                std::fill(nl.rev_pos.begin() + base, nl.rev_pos.begin() + base + rows[k].size(),
+                          NeighborList::no_slot);
+                crossing[k].clear();
+                for (std::size_t i = k * chunk, end = std::min(n, (k + 1) * chunk); i < end; ++i) {
+                    // j / blk > i / blk + 1, without a division per entry
+                    const std::uint64_t past = (i / blk + 2) * blk;
+                    for (std::uint32_t q = nl.offset[i]; q != nl.offset[i + 1]; ++q)
+                        if (nl.index[q] >= past)
+                            crossing[k].push_back(q);
+                }
+            }
         },
         1);
-    // Transpose of the entries whose partner lies past the block after their owner's (the
-    // contact loop adds the others straight into the partner): those that name partner j get
-    // consecutive slots, in increasing e.
-    nl.block = contact_block(n);
-    const std::uint32_t blk = nl.block;
-    auto crosses = [&](std::size_t i, std::uint32_t j) { return j / blk > i / blk + 1; };
     nl.rev_offset.assign(n + 1, 0);
-    for (std::size_t i = 0; i < n; ++i)
-        for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e)
-            if (crosses(i, nl.index[e]))
-                ++nl.rev_offset[nl.index[e] + 1];
+    for (const auto& c : crossing)
+        for (const std::uint32_t q : c)
+            ++nl.rev_offset[nl.index[q] + 1];
     for (std::size_t i = 0; i < n; ++i)
         nl.rev_offset[i + 1] += nl.rev_offset[i];
-    nl.rev_pos.assign(nl.index.size(), NeighborList::no_slot);
     {
         std::vector<std::uint32_t> fill(nl.rev_offset.begin(), nl.rev_offset.end() - 1);
-        for (std::size_t i = 0; i < n; ++i)
-            for (std::uint32_t e = nl.offset[i]; e != nl.offset[i + 1]; ++e)
-                if (crosses(i, nl.index[e]))
-                    nl.rev_pos[e] = fill[nl.index[e]]++;
+        for (const auto& c : crossing)
+            for (const std::uint32_t q : c)
+                nl.rev_pos[q] = fill[nl.index[q]]++;
     }
-    // Particles that can reach a wall before the next build (or still hold a wall spring).
-    // A wall whose contact bit is set is kept whatever the gap: its spring must be reset by the
-    // wall loop when the contact ends.
     nl.near_wall.clear();
     nl.near_walls.clear();
-    if (walls)
-        for (std::size_t i = 0; i < n; ++i) {
-            const double reach = 0.5 * diameter[i] + skin;
-            unsigned bits = wall_mask ? wall_mask[i] : 0u;
-            for (int w = 0; w < 6; ++w) {
-                if (!walls->present[w])
-                    continue;
-                const int a = w / 2;
-                const double gap = (w % 2) ? dom.hi[a] - ref(i, a) : ref(i, a) - dom.lo[a];
-                if (gap < reach)
-                    bits |= 1u << w;
-            }
-            if (bits != 0) {
-                nl.near_wall.push_back(static_cast<std::uint32_t>(i));
-                nl.near_walls.push_back(static_cast<std::uint8_t>(bits));
-            }
-        }
+    for (std::size_t k = 0; k < chunks; ++k) {
+        nl.near_wall.insert(nl.near_wall.end(), near[k].begin(), near[k].end());
+        nl.near_walls.insert(nl.near_walls.end(), near_bits[k].begin(), near_bits[k].end());
+    }
     ++nl.generation;
     nl.valid = true;
 }

@@ -91,16 +91,21 @@ public:
         if (hist.aligned_to != nl.generation) {
             if (hist.size() != n)
                 hist.resize(n);
-            hist.align(nl.offset, nl.index, nl.generation);
+            hist.align(nl.offset, nl.index, nl.generation, [](std::size_t rows, auto&& body) {
+                parallel_for_blocks(rows, body);
+            });
         }
         if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
             pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
             if (avx512_) { // the owner of every entry, so the vector loop needs no row search
                 row_of_.resize(nl.index.size());
-                for (std::size_t i = 0; i < n; ++i)
-                    std::fill(row_of_.begin() + nl.offset[i], row_of_.begin() + nl.offset[i + 1],
-                              static_cast<std::uint32_t>(i));
+                parallel_for_blocks(n, [&](std::size_t b, std::size_t e) {
+                    for (std::size_t i = b; i < e; ++i)
+                        std::fill(row_of_.begin() + nl.offset[i],
+                                  row_of_.begin() + nl.offset[i + 1],
+                                  static_cast<std::uint32_t>(i));
+                });
             }
         }
         const double dt = ctx.dt;
