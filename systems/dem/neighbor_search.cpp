@@ -98,9 +98,14 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                          FieldSpan<const double, 1> diameter, const Domain& dom,
                          const Walls* walls, const std::uint8_t* wall_mask) {
     const std::size_t n = ref.size();
-    double d_max = 0;
-    for (std::size_t i = 0; i < n; ++i)
-        d_max = std::max(d_max, diameter[i]);
+    const double d_max = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, n, default_grain), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& r, double m) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i)
+                m = std::max(m, diameter[i]);
+            return m;
+        },
+        [](double a, double b) { return std::max(a, b); }); // a maximum: any order
     const double skin = nl.skin;
     const BinGrid g(dom, d_max + skin, 4 * n + 64);
     // Counting sort of particles into bins (stable: index order inside a bin).

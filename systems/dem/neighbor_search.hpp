@@ -16,8 +16,13 @@
 #include "engine/access.hpp"
 #include "engine/errors.hpp"
 #include "engine/field_span.hpp"
+#include "engine/parallel.hpp"
 #include "engine/step_context.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -112,8 +117,10 @@ public:
         const auto& walls = v.template get<Walls>();
         const std::uint8_t* mask = v.template get<WallContactMask>().comp(0);
         if (moved) {
-            for (int k = 0; k < 3; ++k)
-                std::copy(x.comp(k), x.comp(k) + n, ref.comp(k));
+            parallel_for_blocks(n, [&](std::size_t b, std::size_t e) {
+                for (int k = 0; k < 3; ++k)
+                    std::copy(x.comp(k) + b, x.comp(k) + e, ref.comp(k) + b);
+            });
             nl.reference_valid = true;
             nl.drift_bound = 0;
             build_neighbor_list(nl, cref, d, v.template get<Domain>(), &walls, mask);
@@ -129,6 +136,18 @@ private:
     // particle guard checks only every few steps). Runs on rebuilds only, and a non-finite
     // displacement always forces one.
     static void refuse_non_finite(const StepContext& ctx, FieldSpan<const double, 3> x) {
+        // The test in parallel; the serial search below only finds the first bad row to name.
+        const bool all_finite = tbb::parallel_reduce(
+            tbb::blocked_range<std::size_t>(0, x.size(), default_grain), true,
+            [&](const tbb::blocked_range<std::size_t>& r, bool ok) {
+                for (std::size_t i = r.begin(); i != r.end(); ++i)
+                    ok = ok && std::isfinite(x(i, 0)) && std::isfinite(x(i, 1)) &&
+                         std::isfinite(x(i, 2));
+                return ok;
+            },
+            [](bool a, bool b) { return a && b; });
+        if (all_finite)
+            return;
         for (std::size_t i = 0; i < x.size(); ++i)
             if (!std::isfinite(x(i, 0)) || !std::isfinite(x(i, 1)) || !std::isfinite(x(i, 2)))
                 throw PhysicsError(ctx.step, "dem_neighbor_search", "position",
