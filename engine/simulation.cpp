@@ -170,8 +170,9 @@ RunStatus Simulation::run(const RunOptions& opt) {
         std::vector<std::string> cols{"step", "time [s]"};
         for (const auto& p : probes_)
             cols.push_back(p.name);
+        // On a restart the rows after the checkpoint's step are written again: drop the old ones.
         csv = std::make_unique<CsvSeries>((dir / "series.csv").string(), cols,
-                                          !opt.restart.empty());
+                                          !opt.restart.empty(), static_cast<double>(step_));
     }
     auto sample = [&] {
         if (!csv)
