@@ -94,38 +94,50 @@ std::uint64_t scalar_candidates(const simd::CandidateProbe& p, const std::uint32
 }
 } // namespace
 
-void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
-                         FieldSpan<const double, 1> diameter, const Domain& dom,
-                         const Walls* walls, const std::uint8_t* wall_mask) {
-    const std::size_t n = ref.size();
-    const double d_max = tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, n, default_grain), 0.0,
+double max_diameter(FieldSpan<const double, 1> diameter) {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, diameter.size(), default_grain), 0.0,
         [&](const tbb::blocked_range<std::size_t>& r, double m) {
             for (std::size_t i = r.begin(); i != r.end(); ++i)
                 m = std::max(m, diameter[i]);
             return m;
         },
         [](double a, double b) { return std::max(a, b); }); // a maximum: any order
-    const double skin = nl.skin;
-    const BinGrid g(dom, d_max + skin, 4 * n + 64);
-    // Counting sort of particles into bins (stable: index order inside a bin).
+}
+
+BinnedParticles bin_particles(const BinGrid& g, FieldSpan<const double, 3> x) {
+    const std::size_t n = x.size();
+    BinnedParticles out;
     // The bins in parallel (the floors are most of it), the counts and the scatter in order.
-    std::vector<std::uint32_t> bin_of(n), start(g.bins() + 1, 0), sorted(n);
+    std::vector<std::uint32_t> bin_of(n);
+    out.start.assign(g.bins() + 1, 0);
+    out.sorted.resize(n);
     parallel_for_blocks(n, [&](std::size_t b0, std::size_t e0) {
         for (std::size_t i = b0; i < e0; ++i) {
-            const auto b = g.bin3(ref(i, 0), ref(i, 1), ref(i, 2));
+            const auto b = g.bin3(x(i, 0), x(i, 1), x(i, 2));
             bin_of[i] = static_cast<std::uint32_t>(b[0] + g.n[0] * (b[1] + g.n[1] * b[2]));
         }
     });
     for (std::size_t i = 0; i < n; ++i)
-        ++start[bin_of[i] + 1];
+        ++out.start[bin_of[i] + 1];
     for (std::size_t b = 0; b < g.bins(); ++b)
-        start[b + 1] += start[b];
-    {
-        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t i = 0; i < n; ++i)
-            sorted[fill[bin_of[i]]++] = static_cast<std::uint32_t>(i);
-    }
+        out.start[b + 1] += out.start[b];
+    std::vector<std::uint32_t> fill(out.start.begin(), out.start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i)
+        out.sorted[fill[bin_of[i]]++] = static_cast<std::uint32_t>(i);
+    return out;
+}
+
+void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
+                         FieldSpan<const double, 1> diameter, const Domain& dom,
+                         const Walls* walls, const std::uint8_t* wall_mask) {
+    const std::size_t n = ref.size();
+    const double d_max = max_diameter(diameter);
+    const double skin = nl.skin;
+    const BinGrid g(dom, d_max + skin, 4 * n + 64);
+    const BinnedParticles bins = bin_particles(g, ref);
+    const std::vector<std::uint32_t>& start = bins.start;
+    const std::vector<std::uint32_t>& sorted = bins.sorted;
     // One visit per particle: each chunk of rows collects its rows into its own buffer (the
     // counts go to offset), then the chunks are copied in place after the prefix sum. (It was
     // two visits, count then fill: the candidate loop twice. In a bubbling A bed the list is

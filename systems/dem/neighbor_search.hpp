@@ -45,6 +45,18 @@ struct BinGrid {
     }
 };
 
+// The largest diameter [m] (0 for no particles).
+[[nodiscard]] double max_diameter(FieldSpan<const double, 1> diameter);
+
+// The particles in bin order, stable (increasing index within a bin), by a counting sort:
+// sorted[start[c] .. start[c + 1]) are the particles of bin c (bins numbered x fastest, then y,
+// then z, as BinGrid's). The neighbour build's binning and the spatial sort's order.
+struct BinnedParticles {
+    std::vector<std::uint32_t> start;  // bins + 1
+    std::vector<std::uint32_t> sorted; // n
+};
+[[nodiscard]] BinnedParticles bin_particles(const BinGrid& g, FieldSpan<const double, 3> x);
+
 // Builds the half CSR list (partners j > i), its transpose and, with `walls`, the near-wall list
 // from `ref` (the positions of the build), in a fixed order: partners of i by bin (z, y, x of the
 // 27 bins) then by index. Thread-count independent. `wall_mask` (may be null): particles with a

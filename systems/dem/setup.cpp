@@ -68,25 +68,9 @@ void sort_particles(World& w) {
         return;
     auto x = set.cspan<particle::Position>();
     auto d = set.cspan<particle::Diameter>();
-    double d_max = 0;
-    for (std::size_t i = 0; i < n; ++i)
-        d_max = std::max(d_max, d[i]);
-    const BinGrid g(w.get<Domain>(), d_max + w.get<NeighborList>().skin, 4 * n + 64);
-    // The order is a stable sort by bin (x fastest, then y, z): a counting sort, O(n + bins)
-    // (at most 4 n + 64 bins), with the bins found in parallel.
-    std::vector<std::uint32_t> key(n), start(g.bins() + 1, 0), order(n);
-    parallel_for_blocks(n, [&](std::size_t b0, std::size_t e0) {
-        for (std::size_t i = b0; i < e0; ++i) {
-            const auto b = g.bin3(x(i, 0), x(i, 1), x(i, 2));
-            key[i] = static_cast<std::uint32_t>(b[0] + g.n[0] * (b[1] + g.n[1] * b[2]));
-        }
-    });
-    for (std::size_t i = 0; i < n; ++i)
-        ++start[key[i] + 1];
-    for (std::size_t b = 0; b < g.bins(); ++b)
-        start[b + 1] += start[b];
-    for (std::size_t i = 0; i < n; ++i)
-        order[start[key[i]]++] = static_cast<std::uint32_t>(i);
+    const BinGrid g(w.get<Domain>(), max_diameter(d) + w.get<NeighborList>().skin, 4 * n + 64);
+    // A stable sort by bin (x fastest, then y, z): the neighbour build's counting sort.
+    const std::vector<std::uint32_t> order = bin_particles(g, x).sorted;
     if (std::is_sorted(order.begin(), order.end()))
         return; // already in order: no structural change, the list stays valid
     set.permute(order);
