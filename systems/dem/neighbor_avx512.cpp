@@ -5,16 +5,19 @@
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <immintrin.h>
-
 #include <bit>
+#include <immintrin.h>
 
 namespace fb::dem::simd {
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"))) std::uint64_t
-candidates_avx512(const CandidateProbe& p, const std::uint32_t* q0, const std::uint32_t* q1,
-                  int ranges, std::uint32_t* touch, std::uint32_t* apart) {
+candidates_avx512(const CandidateProbe& p,
+                  const std::uint32_t* q0,
+                  const std::uint32_t* q1,
+                  int ranges,
+                  std::uint32_t* touch,
+                  std::uint32_t* apart) {
     const __m512d xi = _mm512_set1_pd(p.x), yi = _mm512_set1_pd(p.y), zi = _mm512_set1_pd(p.z);
     const __m512d ri = _mm512_set1_pd(p.r), skin = _mm512_set1_pd(p.skin);
     const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
@@ -42,20 +45,27 @@ candidates_avx512(const CandidateProbe& p, const std::uint32_t* q0, const std::u
                 _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
             const __mmask8 near =
                 _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
-            const __mmask8 t = _mm512_mask_cmp_pd_mask(near, d2, _mm512_mul_pd(tch, tch), _CMP_LT_OQ);
+            const __mmask8 t =
+                _mm512_mask_cmp_pd_mask(near, d2, _mm512_mul_pd(tch, tch), _CMP_LT_OQ);
             const __mmask8 a = near & static_cast<__mmask8>(~t);
             // Compacted in a register and stored whole (a compressing store to memory is
             // microcoded and slow on AMD's AVX-512 cores); the buffers have 8 spare slots.
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(touch + nt), _mm256_maskz_compress_epi32(t, j));
-            _mm256_storeu_si256(reinterpret_cast<__m256i*>(apart + na), _mm256_maskz_compress_epi32(a, j));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(touch + nt),
+                                _mm256_maskz_compress_epi32(t, j));
+            _mm256_storeu_si256(reinterpret_cast<__m256i*>(apart + na),
+                                _mm256_maskz_compress_epi32(a, j));
             nt += static_cast<std::uint32_t>(std::popcount(static_cast<unsigned>(t)));
             na += static_cast<std::uint32_t>(std::popcount(static_cast<unsigned>(a)));
         }
     return std::uint64_t{nt} | (std::uint64_t{na} << 32);
 }
 #else
-std::uint64_t candidates_avx512(const CandidateProbe&, const std::uint32_t*, const std::uint32_t*,
-                                int, std::uint32_t*, std::uint32_t*) {
+std::uint64_t candidates_avx512(const CandidateProbe&,
+                                const std::uint32_t*,
+                                const std::uint32_t*,
+                                int,
+                                std::uint32_t*,
+                                std::uint32_t*) {
     return 0; // never called: avx512_supported() is false off x86-64
 }
 #endif

@@ -2,8 +2,9 @@
 // The candidate loop of the neighbour build (neighbor_search.cpp), eight candidates at a time
 // with AVX-512. Why: per particle the build tests ~50 candidates of its 27 bins against the
 // cutoff, and the scalar loop branches on every one of them ("above i?", "within reach?",
-// "touching?": each taken at random, ~1 misprediction in 4), on every bin ("empty?", "all below
-// i?"), and walks the 27 bins one by one. Here the three bins of each (z, y) row of the 3 x 3 x 3
+// "touching?", each taken at random) and on every bin ("empty?", "all below i?"), walking the 27
+// bins one by one: perf put its samples on those branches and on the loads behind them (this
+// machine's VM has no branch counters). Here the three bins of each (z, y) row of the 3 x 3 x 3
 // block are one contiguous range of the sorted indices (the bins are numbered x fastest), so a
 // particle has 9 ranges of ~6 candidates, each one masked vector with no branch per candidate.
 //
@@ -30,8 +31,11 @@ struct CandidateProbe {
 // |x_j - x| < r + d_j/2 + skin go to `touch` if also < r + d_j/2, else to `apart`. Each buffer
 // needs room for the sum of the range lengths plus 8 (a compacted vector is stored whole).
 // Returns the counts written to touch (low 32 bits) and to apart (high 32 bits).
-[[nodiscard]] std::uint64_t candidates_avx512(const CandidateProbe& p, const std::uint32_t* q0,
-                                              const std::uint32_t* q1, int ranges,
-                                              std::uint32_t* touch, std::uint32_t* apart);
+[[nodiscard]] std::uint64_t candidates_avx512(const CandidateProbe& p,
+                                              const std::uint32_t* q0,
+                                              const std::uint32_t* q1,
+                                              int ranges,
+                                              std::uint32_t* touch,
+                                              std::uint32_t* apart);
 
 } // namespace fb::dem::simd
