@@ -150,7 +150,7 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     // The candidates of particle i: the 27 bins around its own, taken as 9 ranges of `sorted`
     // (the three bins of a (z, y) row are consecutive, the bins being numbered x fastest), in
     // the order z, y, then x and index. A bin lists its particles in increasing index.
-    const bool vector = simd::contact_kernel() == simd::Kernel::avx512;
+    const bool use_avx512 = simd::contact_kernel() == simd::Kernel::avx512;
     constexpr std::size_t chunk = 1024;
     const std::size_t chunks = (n + chunk - 1) / chunk;
     std::vector<std::vector<std::uint32_t>> rows(chunks), near(chunks), crossing(chunks);
@@ -215,9 +215,10 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
                 }
             room(out, used + len + 8);
             room(later, len + 8);
+            std::uint32_t* const touch = out.data() + used;
             const std::uint64_t c =
-                vector ? simd::candidates_avx512(p, q0, q1, ranges, out.data() + used, later.data())
-                       : scalar_candidates(p, q0, q1, ranges, out.data() + used, later.data());
+                use_avx512 ? simd::candidates_avx512(p, q0, q1, ranges, touch, later.data())
+                           : scalar_candidates(p, q0, q1, ranges, touch, later.data());
             const std::size_t touching = c & 0xffffffffu, apart = c >> 32;
             std::copy(later.begin(), later.begin() + static_cast<std::ptrdiff_t>(apart),
                       out.begin() + static_cast<std::ptrdiff_t>(used + touching));
