@@ -8,10 +8,9 @@
 
 // GCC 12 warns inside its own AVX-512 headers (_mm512_undefined_pd in the masked intrinsics).
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#include <immintrin.h>
-
 #include <algorithm>
 #include <bit>
+#include <immintrin.h>
 
 namespace fb::dem::simd {
 
@@ -19,8 +18,13 @@ namespace {
 const fb::simd::KernelSwitch contact_switch{"FLUIDBED_CONTACT_KERNEL"};
 } // namespace
 
-Kernel contact_kernel() { return contact_switch.get(); }
-void set_contact_kernel(Kernel k) { contact_switch.set(k); }
+Kernel contact_kernel() {
+    return contact_switch.get();
+}
+
+void set_contact_kernel(Kernel k) {
+    contact_switch.set(k);
+}
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #define FB_AVX512 __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq")))
@@ -32,7 +36,8 @@ void set_contact_kernel(Kernel k) { contact_switch.set(k); }
 // together). The cause inside GCC was not pinned down; a call per chunk of 256 contacts costs
 // nothing, and the tests compare every bit against the scalar loops.
 #define FB_AVX512_STAGE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), noipa))
-#define FB_AVX512_INLINE __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline)) inline
+#define FB_AVX512_INLINE                                                                           \
+    __attribute__((target("avx512f,avx512vl,avx512bw,avx512dq"), always_inline)) inline
 
 namespace {
 
@@ -41,7 +46,7 @@ namespace {
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
 constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~1 KB of springs
-constexpr std::size_t wall_ahead = 16;       // the wall loop's, in near-wall particles
+constexpr std::size_t wall_ahead = 16;      // the wall loop's, in near-wall particles
 
 struct Chunk {
     alignas(64) std::uint32_t e[chunk_cap + lanes];
@@ -56,25 +61,37 @@ struct Chunk {
     alignas(64) double wi0[chunk_cap + lanes], wi1[chunk_cap + lanes], wi2[chunk_cap + lanes];
     alignas(64) double imi[chunk_cap + lanes];
     alignas(64) double s0[chunk_cap + lanes], s1[chunk_cap + lanes], s2[chunk_cap + lanes];
-    alignas(64) double F0[chunk_cap + lanes], F1[chunk_cap + lanes], F2[chunk_cap + lanes];
-    alignas(64) double C0[chunk_cap + lanes], C1[chunk_cap + lanes], C2[chunk_cap + lanes];
+    // Per contact, one line: F x y z, n x F_t x y z, 0, 0 (the layout of BlockArrays::acc).
+    alignas(64) double R[(chunk_cap + lanes) * acc_stride];
 };
 
 // The row being accumulated, carried from one chunk to the next: its owner, the running sums
-// fi, ci of the scalar loop, and the owner's accumulators as they were at its first contact.
+// fi, ci of the scalar loop (lanes 0-2 and 3-5), and the owner's accumulators as they were at
+// its first contact.
 struct Row {
     std::uint32_t i = ~std::uint32_t{0};
-    __m128d sum[6] = {};
-    __m128d base[6] = {};
+    __m512d sum = {};
+    __m512d base = {};
+    alignas(64) double spare[acc_stride] = {}; // accumulate()'s store before a row's end
 };
 
-FB_AVX512_INLINE __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
-FB_AVX512_INLINE __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
-FB_AVX512_INLINE __m512d sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
-FB_AVX512_INLINE __m512d dot(__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1,
-                             __m512d b2) {
+FB_AVX512_INLINE __m512d mul(__m512d a, __m512d b) {
+    return _mm512_mul_pd(a, b);
+}
+
+FB_AVX512_INLINE __m512d add(__m512d a, __m512d b) {
+    return _mm512_add_pd(a, b);
+}
+
+FB_AVX512_INLINE __m512d sub(__m512d a, __m512d b) {
+    return _mm512_sub_pd(a, b);
+}
+
+FB_AVX512_INLINE __m512d
+dot(__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1, __m512d b2) {
     return add(add(mul(a0, b0), mul(a1, b1)), mul(a2, b2)); // a.x*b.x + a.y*b.y + a.z*b.z
 }
+
 FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
 }
@@ -83,11 +100,25 @@ FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
 // in n (unit normal), v (v_rel), delta, m_ab, mu_f (per lane: a frictionless wall has 0) and the
 // stored spring s; out the new spring s, the tangential force ft and f_n (force = ft - f_n n).
 // Returns the sliding lanes.
-FB_AVX512_INLINE __mmask8 lsd_lanes(const LsdConstants& law, double dt, __mmask8 m, __m512d mu_f,
-                                    __m512d n0, __m512d n1, __m512d n2, __m512d v0, __m512d v1,
-                                    __m512d v2, __m512d delta, __m512d m_ab, __m512d& s0,
-                                    __m512d& s1, __m512d& s2, __m512d& ft0, __m512d& ft1,
-                                    __m512d& ft2, __m512d& f_n) {
+FB_AVX512_INLINE __mmask8 lsd_lanes(const LsdConstants& law,
+                                    double dt,
+                                    __mmask8 m,
+                                    __m512d mu_f,
+                                    __m512d n0,
+                                    __m512d n1,
+                                    __m512d n2,
+                                    __m512d v0,
+                                    __m512d v1,
+                                    __m512d v2,
+                                    __m512d delta,
+                                    __m512d m_ab,
+                                    __m512d& s0,
+                                    __m512d& s1,
+                                    __m512d& s2,
+                                    __m512d& ft0,
+                                    __m512d& ft1,
+                                    __m512d& ft2,
+                                    __m512d& f_n) {
     const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
     const __m512d h = _mm512_set1_pd(dt);
     const __m512d k_n = _mm512_set1_pd(law.k_n), neg_k_t = _mm512_set1_pd(-law.k_t);
@@ -107,10 +138,11 @@ FB_AVX512_INLINE __mmask8 lsd_lanes(const LsdConstants& law, double dt, __mmask8
                       p2 = sub(s2, mul(s_n, n2)); // spring -= s_n * n
         const __m512d x = mul(mul(s_n, s_n), inv_s2);
         // 1 + x (0.5 + x (0.375 + x 0.3125))
-        const __m512d g = add(
-            one, mul(x, add(_mm512_set1_pd(0.5),
-                            mul(x, add(_mm512_set1_pd(0.375),
-                                       mul(x, _mm512_set1_pd(0.3125)))))));
+        const __m512d g =
+            add(one,
+                mul(x,
+                    add(_mm512_set1_pd(0.5),
+                        mul(x, add(_mm512_set1_pd(0.375), mul(x, _mm512_set1_pd(0.3125)))))));
         const __mmask8 small = _mm512_mask_cmp_pd_mask(has, x, _mm512_set1_pd(1e-4), _CMP_LT_OQ);
         const __mmask8 big = has & __mmask8(~small);
         // Lanes with a spring: projected; the series where x is small.
@@ -154,9 +186,33 @@ FB_AVX512_INLINE __mmask8 lsd_lanes(const LsdConstants& law, double dt, __mmask8
     return slide;
 }
 
+// Eight contacts' six results (one vector per component, lane = contact) as eight lines of
+// BlockArrays::acc's layout: an 8 x 8 transpose with two zero rows, 22 shuffles; only moves.
+FB_AVX512_INLINE void
+store_lines(double* out, __m512d a0, __m512d a1, __m512d a2, __m512d a3, __m512d a4, __m512d a5) {
+    const __m512d z = _mm512_setzero_pd();
+    // t: pairs of components per contact, contacts (0,2,4,6) in lo, (1,3,5,7) in hi
+    const __m512d t0 = _mm512_unpacklo_pd(a0, a1), t1 = _mm512_unpackhi_pd(a0, a1);
+    const __m512d t2 = _mm512_unpacklo_pd(a2, a3), t3 = _mm512_unpackhi_pd(a2, a3);
+    const __m512d t4 = _mm512_unpacklo_pd(a4, a5), t5 = _mm512_unpackhi_pd(a4, a5);
+    // u: 128-bit lanes regrouped, contacts (0,4) (2,6) (1,5) (3,7)
+    const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t0, t2, 0xdd);
+    const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x88), u3 = _mm512_shuffle_f64x2(t1, t3, 0xdd);
+    const __m512d u4 = _mm512_shuffle_f64x2(t4, z, 0x88), u5 = _mm512_shuffle_f64x2(t4, z, 0xdd);
+    const __m512d u6 = _mm512_shuffle_f64x2(t5, z, 0x88), u7 = _mm512_shuffle_f64x2(t5, z, 0xdd);
+    _mm512_store_pd(out + 0 * acc_stride, _mm512_shuffle_f64x2(u0, u4, 0x88));
+    _mm512_store_pd(out + 4 * acc_stride, _mm512_shuffle_f64x2(u0, u4, 0xdd));
+    _mm512_store_pd(out + 2 * acc_stride, _mm512_shuffle_f64x2(u1, u5, 0x88));
+    _mm512_store_pd(out + 6 * acc_stride, _mm512_shuffle_f64x2(u1, u5, 0xdd));
+    _mm512_store_pd(out + 1 * acc_stride, _mm512_shuffle_f64x2(u2, u6, 0x88));
+    _mm512_store_pd(out + 5 * acc_stride, _mm512_shuffle_f64x2(u2, u6, 0xdd));
+    _mm512_store_pd(out + 3 * acc_stride, _mm512_shuffle_f64x2(u3, u7, 0x88));
+    _mm512_store_pd(out + 7 * acc_stride, _mm512_shuffle_f64x2(u3, u7, 0xdd));
+}
+
 // Evaluate contacts [0, n) of the chunk: springs written back, forces and torque arms stored.
-FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdConstants& law,
-                        double dt, ContactStats& acc) {
+FB_AVX512_STAGE void evaluate(
+    Chunk& c, int n, const BlockArrays& in, const LsdConstants& law, double dt, ContactStats& acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     const __m512d one = _mm512_set1_pd(1.0), mu_f = _mm512_set1_pd(law.mu_f);
     double max_ratio = acc.max_overlap_ratio;
@@ -190,21 +246,21 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
         __m512d s0 = _mm512_loadu_pd(c.s0 + k), s1 = _mm512_loadu_pd(c.s1 + k),
                 s2 = _mm512_loadu_pd(c.s2 + k);
         __m512d ft0, ft1, ft2, f_n;
-        const __mmask8 slide = lsd_lanes(law, dt, m, mu_f, n0, n1, n2, v0, v1, v2, delta, m_ab,
-                                         s0, s1, s2, ft0, ft1, ft2, f_n);
+        const __mmask8 slide = lsd_lanes(
+            law, dt, m, mu_f, n0, n1, n2, v0, v1, v2, delta, m_ab, s0, s1, s2, ft0, ft1, ft2, f_n);
         _mm512_storeu_pd(c.s0 + k, s0); // written to the history by accumulate()
         _mm512_storeu_pd(c.s1 + k, s1);
         _mm512_storeu_pd(c.s2 + k, s2);
-        // force = f_t - f_n n;  c = n x f_t
-        _mm512_storeu_pd(c.F0 + k, sub(ft0, mul(f_n, n0)));
-        _mm512_storeu_pd(c.F1 + k, sub(ft1, mul(f_n, n1)));
-        _mm512_storeu_pd(c.F2 + k, sub(ft2, mul(f_n, n2)));
-        _mm512_storeu_pd(c.C0 + k, sub(mul(n1, ft2), mul(n2, ft1)));
-        _mm512_storeu_pd(c.C1 + k, sub(mul(n2, ft0), mul(n0, ft2)));
-        _mm512_storeu_pd(c.C2 + k, sub(mul(n0, ft1), mul(n1, ft0)));
+        // force = f_t - f_n n;  c = n x f_t; one line per contact
+        store_lines(c.R + acc_stride * std::size_t(k),
+                    sub(ft0, mul(f_n, n0)),
+                    sub(ft1, mul(f_n, n1)),
+                    sub(ft2, mul(f_n, n2)),
+                    sub(mul(n1, ft2), mul(n2, ft1)),
+                    sub(mul(n2, ft0), mul(n0, ft2)),
+                    sub(mul(n0, ft1), mul(n1, ft0)));
         // delta / min(d_i, d_j), with d = 2 r exactly
-        const __m512d ratio =
-            _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
+        const __m512d ratio = _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
         max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
         acc.contacts += std::popcount(static_cast<unsigned>(m));
         acc.sliding += std::popcount(static_cast<unsigned>(slide));
@@ -221,57 +277,59 @@ FB_AVX512_STAGE void evaluate(Chunk& c, int n, const BlockArrays& in, const LsdC
 // the next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a
 // row that goes on in the next chunk is stored once more at its true end. A branch on "new
 // row" mispredicted about once per particle.
-FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
-                                std::size_t direct_end, Row& row_io) {
+FB_AVX512_STAGE void
+accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end, Row& row_io) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
-    double* const acc[6] = {a.f0, a.f1, a.f2, a.t0, a.t1, a.t2};
-    const __m128d zero = _mm_setzero_pd();
+    double* const acc = a.acc;
+    const __m512d zero = _mm512_setzero_pd();
+    // The reaction on the partner: -F, +c. x - y and x + (-y) are the same IEEE operation, so
+    // flipping the force lanes' signs and adding gives the scalar loop's f_j -= F bit for bit.
+    const __m512d flip = _mm512_castsi512_pd(_mm512_setr_epi64(std::int64_t(0x8000000000000000ull),
+                                                               std::int64_t(0x8000000000000000ull),
+                                                               std::int64_t(0x8000000000000000ull),
+                                                               0,
+                                                               0,
+                                                               0,
+                                                               0,
+                                                               0));
     std::uint32_t prev = row_io.i;
-    __m128d sum[6], base[6];
-    for (int k = 0; k < 6; ++k) {
-        sum[k] = row_io.sum[k];
-        base[k] = row_io.base[k];
-    }
+    __m512d sum = row_io.sum, base = row_io.base;
+    double* const spare = row_io.spare;
     for (int q = 0; q < n; ++q) {
         const std::uint32_t i = c.i[q], j = c.j[q];
-        const __mmask8 first = static_cast<__mmask8>(i != prev);
-        const __mmask8 last = static_cast<__mmask8>(c.i[q + 1] != i);
+        const auto first = static_cast<__mmask8>(-static_cast<int>(i != prev));
+        const auto last = static_cast<__mmask8>(-static_cast<int>(c.i[q + 1] != i));
         prev = i;
-        const double F0 = c.F0[q], F1 = c.F1[q], F2 = c.F2[q];
-        const double C0 = c.C0[q], C1 = c.C1[q], C2 = c.C2[q];
+        const __m512d r = _mm512_load_pd(c.R + acc_stride * std::size_t(q));
         float* spring = a.spring + 3 * std::size_t{c.e[q]};
         spring[0] = static_cast<float>(c.s0[q]);
         spring[1] = static_cast<float>(c.s1[q]);
         spring[2] = static_cast<float>(c.s2[q]);
         if (j < direct_end) {
-            a.f0[j] -= F0;
-            a.f1[j] -= F1;
-            a.f2[j] -= F2;
-            a.t0[j] += C0;
-            a.t1[j] += C1;
-            a.t2[j] += C2;
+            double* const aj = acc + acc_stride * std::size_t{j};
+            _mm512_store_pd(aj, _mm512_add_pd(_mm512_load_pd(aj), _mm512_xor_pd(r, flip)));
         } else {
-            double* s = a.crossing + 6 * std::size_t{a.slot[c.e[q]]};
-            s[0] = F0;
-            s[1] = F1;
-            s[2] = F2;
-            s[3] = C0;
-            s[4] = C1;
-            s[5] = C2;
+            _mm512_mask_storeu_pd(a.crossing + 6 * std::size_t{a.slot[c.e[q]]}, 0x3f, r);
         }
-        const double v[6] = {F0, F1, F2, C0, C1, C2};
-        for (int k = 0; k < 6; ++k) {
-            base[k] = _mm_mask_mov_pd(base[k], first, _mm_load_sd(acc[k] + i));
-            // fi = 0 at the row's start, then fi += F: (first ? +0 : fi) + F
-            sum[k] = _mm_add_sd(_mm_mask_mov_pd(sum[k], first, zero), _mm_set_sd(v[k]));
-            _mm_mask_store_sd(acc[k] + i, last, _mm_add_sd(base[k], sum[k])); // f[i] += fi
-        }
+        double* const ai = acc + acc_stride * std::size_t{i};
+        base = _mm512_mask_mov_pd(base, first, _mm512_load_pd(ai));
+        // fi = 0 at the row's start, then fi += F: (first ? +0 : fi) + F
+        sum = _mm512_add_pd(_mm512_mask_mov_pd(sum, first, zero), r);
+        // f[i] += fi at the row's last contact; before it, into a spare line. A masked store
+        // to ai instead (mask empty but at the end) made the next contact's load of ai wait
+        // for it: a load cannot take its data from a masked store.
+        // The address is picked by a mask, not a branch (GCC made `last ? ai : spare` a branch,
+        // mispredicted about once a row); the empty asm hides the mask's origin from it.
+        auto pick = static_cast<std::uintptr_t>(0) - static_cast<std::uintptr_t>(last & 1u);
+        asm("" : "+r"(pick));
+        const auto ai_bits = reinterpret_cast<std::uintptr_t>(ai);
+        const auto spare_bits = reinterpret_cast<std::uintptr_t>(spare);
+        _mm512_store_pd(reinterpret_cast<double*>(spare_bits ^ ((ai_bits ^ spare_bits) & pick)),
+                        _mm512_add_pd(base, sum));
     }
     row_io.i = prev;
-    for (int k = 0; k < 6; ++k) {
-        row_io.sum[k] = sum[k];
-        row_io.base[k] = base[k];
-    }
+    row_io.sum = sum;
+    row_io.base = base;
 }
 
 // The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
@@ -279,10 +337,10 @@ FB_AVX512_STAGE void accumulate(const Chunk& c, int n, const BlockArrays& in,
 // common case: a row has ~5 entries); a group that spans more rows (empty rows between) gathers.
 struct Owners {
     std::size_t i0 = 0;
-    __mmask8 rows = 0;  // the rows i0 .. i0 + span (span < 8)
-    bool wide = false;  // span >= 8: gather by index instead
-    __m512i r;          // r_k, 64-bit
-    __m256i index;      // i0 + r_k, 32-bit
+    __mmask8 rows = 0; // the rows i0 .. i0 + span (span < 8)
+    bool wide = false; // span >= 8: gather by index instead
+    __m512i r;         // r_k, 64-bit
+    __m256i index;     // i0 + r_k, 32-bit
 };
 
 FB_AVX512_INLINE __m512d owner_values(const Owners& o, __mmask8 m, const double* base) {
@@ -293,9 +351,13 @@ FB_AVX512_INLINE __m512d owner_values(const Owners& o, __mmask8 m, const double*
 
 } // namespace
 
-FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstants& law, double dt,
-                                        std::size_t begin, std::size_t end,
-                                        std::size_t direct_end, ContactStats acc) {
+FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in,
+                                        const LsdConstants& law,
+                                        double dt,
+                                        std::size_t begin,
+                                        std::size_t end,
+                                        std::size_t direct_end,
+                                        ContactStats acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     Chunk c;
     Row row;
@@ -345,8 +407,8 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
         // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
         const __mmask8 touch =
-            _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ) &
-            _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
+            _mm512_mask_cmp_pd_mask(m, d2, _mm512_mul_pd(rsum, rsum), _CMP_NGE_UQ)
+            & _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
         const __m128i was = _mm_maskz_loadu_epi8(m, a.touching + e);
         unsigned ended = unsigned(_mm_test_epi8_mask(was, was)) & unsigned(m) & ~unsigned(touch);
         while (ended) { // the contact ended: its spring resets (rare)
@@ -356,7 +418,8 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
                 a.spring[3 * std::size_t{q} + 2] = 0.0f;
             if (a.slot[q] != NeighborList::no_slot)
                 std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
-                          a.crossing + 6 * std::size_t{a.slot[q]} + 6, 0.0);
+                          a.crossing + 6 * std::size_t{a.slot[q]} + 6,
+                          0.0);
         }
         _mm_mask_storeu_epi8(a.touching + e, m, _mm_maskz_set1_epi8(touch, 1));
         if (!touch)
@@ -379,7 +442,8 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         _mm512_storeu_pd(c.wi0 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w0)));
         _mm512_storeu_pd(c.wi1 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w1)));
         _mm512_storeu_pd(c.wi2 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w2)));
-        _mm512_storeu_pd(c.imi + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.inv_mass)));
+        _mm512_storeu_pd(c.imi + cnt,
+                         _mm512_maskz_compress_pd(touch, owner_values(own, m, a.inv_mass)));
         // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
         // a deinterleave instead of three gathers.
         const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
@@ -389,13 +453,16 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in, const LsdConstant
         const __m512d l2 = _mm512_cvtps_pd(_mm256_maskz_loadu_ps(__mmask8(m24 >> 16), sp + 16));
         const __m512d sx = _mm512_permutex2var_pd(
             _mm512_permutex2var_pd(l0, _mm512_setr_epi64(0, 3, 6, 9, 12, 15, 0, 0), l1),
-            _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13), l2);
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 10, 13),
+            l2);
         const __m512d sy = _mm512_permutex2var_pd(
             _mm512_permutex2var_pd(l0, _mm512_setr_epi64(1, 4, 7, 10, 13, 0, 0, 0), l1),
-            _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14), l2);
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 8, 11, 14),
+            l2);
         const __m512d sz = _mm512_permutex2var_pd(
             _mm512_permutex2var_pd(l0, _mm512_setr_epi64(2, 5, 8, 11, 14, 0, 0, 0), l1),
-            _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15), l2);
+            _mm512_setr_epi64(0, 1, 2, 3, 4, 9, 12, 15),
+            l2);
         _mm512_storeu_pd(c.s0 + cnt, _mm512_maskz_compress_pd(touch, sx));
         _mm512_storeu_pd(c.s1 + cnt, _mm512_maskz_compress_pd(touch, sy));
         _mm512_storeu_pd(c.s2 + cnt, _mm512_maskz_compress_pd(touch, sz));
@@ -424,22 +491,37 @@ struct WallChunk {
     alignas(64) double T0[chunk_cap + lanes], T1[chunk_cap + lanes], T2[chunk_cap + lanes];
 };
 
-FB_AVX512_STAGE void evaluate_walls(WallChunk& c, int n, const LsdConstants& law, double dt,
-                              ContactStats& acc) {
+FB_AVX512_STAGE void
+evaluate_walls(WallChunk& c, int n, const LsdConstants& law, double dt, ContactStats& acc) {
     double max_ratio = acc.max_overlap_ratio;
     for (int k = 0; k < n; k += lanes) {
         const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
         const __m512d delta = _mm512_maskz_loadu_pd(m, c.delta + k);
-        const __m512d n0 = _mm512_maskz_loadu_pd(m, c.n0 + k), n1 = _mm512_maskz_loadu_pd(m, c.n1 + k),
+        const __m512d n0 = _mm512_maskz_loadu_pd(m, c.n0 + k),
+                      n1 = _mm512_maskz_loadu_pd(m, c.n1 + k),
                       n2 = _mm512_maskz_loadu_pd(m, c.n2 + k);
         __m512d s0 = _mm512_maskz_loadu_pd(m, c.s0 + k), s1 = _mm512_maskz_loadu_pd(m, c.s1 + k),
                 s2 = _mm512_maskz_loadu_pd(m, c.s2 + k);
         __m512d ft0, ft1, ft2, f_n;
-        const __mmask8 slide = lsd_lanes(
-            law, dt, m, _mm512_maskz_loadu_pd(m, c.mu + k), n0, n1, n2,
-            _mm512_maskz_loadu_pd(m, c.v0 + k), _mm512_maskz_loadu_pd(m, c.v1 + k),
-            _mm512_maskz_loadu_pd(m, c.v2 + k), delta, _mm512_maskz_loadu_pd(m, c.m + k), s0, s1,
-            s2, ft0, ft1, ft2, f_n);
+        const __mmask8 slide = lsd_lanes(law,
+                                         dt,
+                                         m,
+                                         _mm512_maskz_loadu_pd(m, c.mu + k),
+                                         n0,
+                                         n1,
+                                         n2,
+                                         _mm512_maskz_loadu_pd(m, c.v0 + k),
+                                         _mm512_maskz_loadu_pd(m, c.v1 + k),
+                                         _mm512_maskz_loadu_pd(m, c.v2 + k),
+                                         delta,
+                                         _mm512_maskz_loadu_pd(m, c.m + k),
+                                         s0,
+                                         s1,
+                                         s2,
+                                         ft0,
+                                         ft1,
+                                         ft2,
+                                         f_n);
         _mm512_storeu_pd(c.s0 + k, s0);
         _mm512_storeu_pd(c.s1 + k, s1);
         _mm512_storeu_pd(c.s2 + k, s2);
@@ -449,7 +531,8 @@ FB_AVX512_STAGE void evaluate_walls(WallChunk& c, int n, const LsdConstants& law
         _mm512_storeu_pd(c.T0 + k, ft0);
         _mm512_storeu_pd(c.T1 + k, ft1);
         _mm512_storeu_pd(c.T2 + k, ft2);
-        const __m512d ratio = _mm512_div_pd(delta, _mm512_maskz_loadu_pd(m, c.d + k)); // delta / d_i
+        const __m512d ratio =
+            _mm512_div_pd(delta, _mm512_maskz_loadu_pd(m, c.d + k)); // delta / d_i
         max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
         acc.contacts += std::popcount(static_cast<unsigned>(m));
         acc.sliding += std::popcount(static_cast<unsigned>(slide));
@@ -481,10 +564,14 @@ FB_AVX512_STAGE void accumulate_walls(const WallChunk& c, int n, const WallArray
 
 } // namespace
 
-FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants& law, double dt,
+FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in,
+                                        const LsdConstants& law,
+                                        double dt,
                                         const std::uint32_t* near,
-                                        const std::uint8_t* near_walls, std::size_t begin,
-                                        std::size_t end, ContactStats acc) {
+                                        const std::uint8_t* near_walls,
+                                        std::size_t begin,
+                                        std::size_t end,
+                                        ContactStats acc) {
     const WallArrays a = in; // a local copy: the stores below cannot alias its pointers
     WallChunk c;
     int cnt = 0;
@@ -550,12 +637,23 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in, const LsdConstants
 }
 
 #else
-ContactStats lsd_block_avx512(const BlockArrays&, const LsdConstants&, double, std::size_t,
-                              std::size_t, std::size_t, ContactStats acc) {
+ContactStats lsd_block_avx512(const BlockArrays&,
+                              const LsdConstants&,
+                              double,
+                              std::size_t,
+                              std::size_t,
+                              std::size_t,
+                              ContactStats acc) {
     return acc; // never called: avx512_supported() is false off x86-64
 }
-ContactStats lsd_walls_avx512(const WallArrays&, const LsdConstants&, double,
-                              const std::uint32_t*, const std::uint8_t*, std::size_t, std::size_t,
+
+ContactStats lsd_walls_avx512(const WallArrays&,
+                              const LsdConstants&,
+                              double,
+                              const std::uint32_t*,
+                              const std::uint8_t*,
+                              std::size_t,
+                              std::size_t,
                               ContactStats acc) {
     return acc; // never called
 }

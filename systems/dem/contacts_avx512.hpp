@@ -17,8 +17,8 @@
 // The binary is built for baseline x86-64; only this file's functions use AVX-512, and only
 // after the CPU check. Scenes with more than one material take the scalar loop.
 #include "components/dem_fields.hpp"
-#include "systems/dem/wall_geometry.hpp"
 #include "engine/simd_kernel.hpp"
+#include "systems/dem/wall_geometry.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -45,18 +45,28 @@ struct BlockArrays {
     const double *dia, *inv_mass;
     const std::uint32_t *offset, *neighbor, *slot;
     const std::uint32_t* row_of; // the owner row of each list entry, for the lanes of a group
-    float* spring;           // 3 per list entry
-    std::uint8_t* touching;  // 1 per list entry
-    double* crossing;        // 6 per crossing slot
-    double *f0, *f1, *f2, *t0, *t1, *t2;
+    float* spring;               // 3 per list entry
+    std::uint8_t* touching;      // 1 per list entry
+    double* crossing;            // 6 per crossing slot
+    // The block's accumulators, one 64-byte line per particle: F x y z, then the sum of
+    // n x F_t x y z, then two zeros (ParticleContacts copies them into the force and torque
+    // columns in its second pass). One vector read-modify-write per reaction instead of six
+    // scalar ones: the scalar summing pass held a quarter of the B bed's profile (session 26).
+    double* acc;
 };
+
+inline constexpr std::size_t acc_stride = 8; // doubles per particle in BlockArrays::acc
 
 // Rows [begin, end): a partner below direct_end takes its reaction straight into its accumulator,
 // one at or past it into its crossing slot (ParticleContacts: the caller clears the accumulators
 // and orders the blocks). Returns acc updated with this block's contacts.
-[[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a, const LsdConstants& law,
-                                            double dt, std::size_t begin, std::size_t end,
-                                            std::size_t direct_end, ContactStats acc);
+[[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a,
+                                            const LsdConstants& law,
+                                            double dt,
+                                            std::size_t begin,
+                                            std::size_t end,
+                                            std::size_t direct_end,
+                                            ContactStats acc);
 
 // The particle-wall loop of WallLoop (wall_contacts.hpp) for the same law, over near-wall particles
 // near[begin, end), each against the walls of its near_walls bits: the scalar loop's arithmetic
@@ -64,18 +74,22 @@ struct BlockArrays {
 struct WallArrays {
     const double *x0, *x1, *x2, *u0, *u1, *u2, *w0, *w1, *w2;
     const double *dia, *mass;
-    double* spring[18];   // WallSpring: x y z of wall w in columns 3 w .. 3 w + 2
-    std::uint8_t* mask;   // WallContactMask
+    double* spring[18]; // WallSpring: x y z of wall w in columns 3 w .. 3 w + 2
+    std::uint8_t* mask; // WallContactMask
     double *f0, *f1, *f2, *t0, *t1, *t2;
-    double lo[3], hi[3];  // the domain's walls
+    double lo[3], hi[3]; // the domain's walls
     bool present[6], frictionless[6];
 };
 
 // The per-wall bookkeeping both wall loops share (wall_contacts.hpp and its vector form): whether
 // particle i (radius r) touches wall w, with its overlap delta [m] and its bit set; a contact
 // that has just ended gets a zero spring and its bit cleared. An absent wall is never touched.
-[[nodiscard]] inline bool touches_wall(const WallArrays& a, int wall, std::size_t i, double r,
-                                       std::uint8_t& bits, double& delta) noexcept {
+[[nodiscard]] inline bool touches_wall(const WallArrays& a,
+                                       int wall,
+                                       std::size_t i,
+                                       double r,
+                                       std::uint8_t& bits,
+                                       double& delta) noexcept {
     if (!a.present[wall])
         return false;
     const int ax = wall / 2;
@@ -93,9 +107,13 @@ struct WallArrays {
     return true;
 }
 
-[[nodiscard]] ContactStats lsd_walls_avx512(const WallArrays& a, const LsdConstants& law,
-                                            double dt, const std::uint32_t* near,
-                                            const std::uint8_t* near_walls, std::size_t begin,
-                                            std::size_t end, ContactStats acc);
+[[nodiscard]] ContactStats lsd_walls_avx512(const WallArrays& a,
+                                            const LsdConstants& law,
+                                            double dt,
+                                            const std::uint32_t* near,
+                                            const std::uint8_t* near_walls,
+                                            std::size_t begin,
+                                            std::size_t end,
+                                            ContactStats acc);
 
 } // namespace fb::dem::simd

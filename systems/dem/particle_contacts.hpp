@@ -22,14 +22,15 @@
 // reactions from the even block before it, then from the earlier rows of its own block, then
 // its own pairs, then the crossing slots; for a particle of an even block, the reactions from
 // the earlier rows of its block, its own pairs, the reactions from the odd block before it,
-// then the crossing slots. After the spatial sort a block is a run of bin layers and nearly
-// every pair lies within it or the next (reactions straight into the partner, not a slot for
-// every pair: 0.82 of the contact time on the 72 500-particle B bed; the next block's pairs
-// straight in as well, instead of through slots: session 14, bench/README.md). A slot holds
-// zeros while its pair does not touch (zeroed at each list build and when a contact ends), so
-// pass 2 sums its slots without a test.
-// Newton's third law holds exactly (the reaction is the negated value). The torque on a from a
-// contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
+// then the crossing slots. (The AVX-512 loop keeps these sums in one 64-byte line per particle,
+// F then n x F_t, and pass 2 copies them into the force and torque columns: the same sums.) After
+// the spatial sort a block is a run of bin layers and nearly every pair lies within it or the next
+// (reactions straight into the partner, not a slot for every pair: 0.82 of the contact time on the
+// 72 500-particle B bed; the next block's pairs straight in as well, instead of through slots:
+// session 14, bench/README.md). A slot holds zeros while its pair does not touch (zeroed at each
+// list build and when a contact ends), so pass 2 sums its slots without a test. Newton's third law
+// holds exactly (the reaction is the negated value). The torque on a from a contact is (r_a n_a) x
+// F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
 //   T_i = r_i sum over contacts of n x F_t                                         [N m]
 // History: entry e keeps the spring of pair e while it touches; a pair whose overlap has ended
 // gets a zero spring (the reset), so a contact that starts again starts from zero. After a list
@@ -45,11 +46,10 @@
 #include "systems/dem/linear_spring_dashpot.hpp"
 #include "systems/dem/wall_contacts.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_reduce.h>
-
 #include <algorithm>
 #include <cmath>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 #include <type_traits>
 #include <vector>
 
@@ -59,11 +59,23 @@ template <contact::ContactLaw Law>
 class ParticleContacts {
 public:
     static constexpr std::string_view name = "dem_contacts";
-    using reads = Reads<particle::Position, particle::Velocity, particle::AngularVelocity,
-                        particle::Diameter, particle::InvMass, particle::Mass, particle::Material,
-                        Domain, Walls, NeighborList>;
-    using writes = Writes<ContactHistory, ParticleContactStats, WallSpring, WallContactMask,
-                          WallContactStats, particle::WallForce, particle::WallTorque>;
+    using reads = Reads<particle::Position,
+                        particle::Velocity,
+                        particle::AngularVelocity,
+                        particle::Diameter,
+                        particle::InvMass,
+                        particle::Mass,
+                        particle::Material,
+                        Domain,
+                        Walls,
+                        NeighborList>;
+    using writes = Writes<ContactHistory,
+                          ParticleContactStats,
+                          WallSpring,
+                          WallContactMask,
+                          WallContactStats,
+                          particle::WallForce,
+                          particle::WallTorque>;
     using overwrites = Overwrites<particle::ContactForce, particle::ContactTorque>;
 
     explicit ParticleContacts(const MaterialTable& t) : count_(t.count), walls_(t) {
@@ -123,12 +135,19 @@ public:
         float* spring = hist.spring.data();
         std::uint8_t* touching = hist.touching.data();
         double* pf = pair_.data();
+        // The vector loop sums into one line per particle (contacts_avx512.hpp), which the
+        // second pass copies into the force and torque columns.
+        if (avx512_ && acc_.size() != n)
+            acc_.resize(n);
+        double* const acc_lines = avx512_ ? acc_.data()->v : nullptr;
 
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
         // One contact block, rows [begin, end): the partners below direct_end (this block and the
         // next) take their reactions straight into their accumulators, the others into slots.
-        auto owners = [&](std::size_t begin, std::size_t end, std::size_t direct_end,
+        auto owners = [&](std::size_t begin,
+                          std::size_t end,
+                          std::size_t direct_end,
                           ContactStats acc) {
             // Every pointer the loop uses is a local of this call. Captured by reference, each
             // was reloaded from memory after every store through `touching` (a uint8_t store may
@@ -150,15 +169,37 @@ public:
             float* const spr = spring;
             std::uint8_t* const tch = touching;
             double* const buf = pf;
+            double* const lines = acc_lines;
             const double h = dt;
             if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
                 if (avx512_) {
-                    const simd::BlockArrays a{x0, x1, x2, u0,  u1,  u2,  w0,  w1, w2,
-                                              dia, im, o,  nbr, sl, row_of_.data(), spr, tch,
-                                              buf, f0, f1, f2, t0, t1, t2};
+                    const simd::BlockArrays a{x0,
+                                              x1,
+                                              x2,
+                                              u0,
+                                              u1,
+                                              u2,
+                                              w0,
+                                              w1,
+                                              w2,
+                                              dia,
+                                              im,
+                                              o,
+                                              nbr,
+                                              sl,
+                                              row_of_.data(),
+                                              spr,
+                                              tch,
+                                              buf,
+                                              lines};
                     const Law& l = laws[0];
-                    return simd::lsd_block_avx512(a, {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
-                                                  h, begin, end, direct_end, acc);
+                    return simd::lsd_block_avx512(a,
+                                                  {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
+                                                  h,
+                                                  begin,
+                                                  end,
+                                                  direct_end,
+                                                  acc);
                 }
             }
             for (std::size_t i = begin; i != end; ++i) {
@@ -239,8 +280,15 @@ public:
         const std::uint32_t* roff = nl.rev_offset.data();
         auto partners = [&](std::size_t b, std::size_t end) {
             for (std::size_t j = b; j != end; ++j) {
-                Vec3 fj{fp[0][j], fp[1][j], fp[2][j]};
-                Vec3 cj{tp[0][j], tp[1][j], tp[2][j]};
+                Vec3 fj, cj;
+                if (acc_lines != nullptr) {
+                    const double* l = acc_lines + simd::acc_stride * j;
+                    fj = Vec3{l[0], l[1], l[2]};
+                    cj = Vec3{l[3], l[4], l[5]};
+                } else {
+                    fj = Vec3{fp[0][j], fp[1][j], fp[2][j]};
+                    cj = Vec3{tp[0][j], tp[1][j], tp[2][j]};
+                }
                 for (std::uint32_t k = roff[j]; k != roff[j + 1]; ++k) {
                     const double* q = pf + 6 * k;
                     fj -= Vec3{q[0], q[1], q[2]};
@@ -255,13 +303,16 @@ public:
                 tp[2][j] = rj * cj.z;
             }
         };
-        // The wall contacts of a block's near-wall rows run right after its pairs (wall_contacts.hpp):
-        // they write only the wall columns, so the order of blocks does not matter to them.
+        // The wall contacts of a block's near-wall rows run right after its pairs
+        // (wall_contacts.hpp): they write only the wall columns, so the order of blocks does not
+        // matter to them.
         walls_.prepare(v);
+
         // Maxima and integer counts: the reduction order cannot change the result.
         struct Acc {
             ContactStats pairs, walls;
         };
+
         auto merge_acc = [](Acc lhs, const Acc& rhs) {
             return Acc{merge(lhs.pairs, rhs.pairs), merge(lhs.walls, rhs.walls)};
         };
@@ -270,6 +321,11 @@ public:
         const std::size_t block = nl.block;
         const std::size_t blocks = (n + block - 1) / block;
         auto zero = [&](std::size_t begin, std::size_t end) {
+            if (acc_lines != nullptr) {
+                std::fill(
+                    acc_lines + simd::acc_stride * begin, acc_lines + simd::acc_stride * end, 0.0);
+                return;
+            }
             for (int k = 0; k < 3; ++k) {
                 std::fill(fp[k] + begin, fp[k] + end, 0.0);
                 std::fill(tp[k] + begin, tp[k] + end, 0.0);
@@ -296,7 +352,8 @@ public:
         auto phase = [&](std::size_t parity) {
             const std::size_t in_phase = (blocks - parity + 1) / 2;
             return tbb::parallel_reduce(
-                tbb::blocked_range<std::size_t>(0, in_phase, 1), Acc{},
+                tbb::blocked_range<std::size_t>(0, in_phase, 1),
+                Acc{},
                 [&](const tbb::blocked_range<std::size_t>& r, Acc acc) {
                     for (std::size_t k = r.begin(); k != r.end(); ++k)
                         acc = block_range(2 * k + parity, acc);
@@ -317,6 +374,12 @@ private:
     bool avx512_ = false;
     WallLoop<Law> walls_;
     std::vector<std::uint32_t> row_of_; // owner row per list entry (the vector loop's)
+
+    struct alignas(64) Line {
+        double v[simd::acc_stride];
+    };
+
+    std::vector<Line> acc_;    // the vector loop's accumulators, one line per particle
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
