@@ -211,19 +211,25 @@ store_lines(double* out, __m512d a0, __m512d a1, __m512d a2, __m512d a3, __m512d
 }
 
 // Evaluate contacts [0, n) of the chunk: springs written back, forces and torque arms stored.
+// Uniform: every particle has the radius and inverse mass of particle 0 (BlockArrays::uniform),
+// so r_i, r_j and m_ab are the same constants in every lane, computed as the general path does.
+template <bool Uniform>
 FB_AVX512_STAGE void evaluate(
     Chunk& c, int n, const BlockArrays& in, const LsdConstants& law, double dt, ContactStats& acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     const __m512d one = _mm512_set1_pd(1.0), mu_f = _mm512_set1_pd(law.mu_f);
     double max_ratio = acc.max_overlap_ratio;
+    // Uniform: 0.5 * d and 1 / (1/m + 1/m), the general path's operations on equal values.
+    const __m512d r_all = _mm512_set1_pd(Uniform ? 0.5 * a.dia[0] : 0.0);
+    const __m512d m_ab_all = _mm512_set1_pd(Uniform ? 1.0 / (a.inv_mass[0] + a.inv_mass[0]) : 0.0);
     for (int k = 0; k < n; k += lanes) {
         const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
         const __m256i jv = _mm256_maskz_loadu_epi32(m, c.j + k);
         const __m512d dx0 = _mm512_maskz_loadu_pd(m, c.dx0 + k);
         const __m512d dx1 = _mm512_maskz_loadu_pd(m, c.dx1 + k);
         const __m512d dx2 = _mm512_maskz_loadu_pd(m, c.dx2 + k);
-        const __m512d ri = _mm512_maskz_loadu_pd(m, c.ri + k);
-        const __m512d rj = _mm512_maskz_loadu_pd(m, c.rj + k);
+        const __m512d ri = Uniform ? r_all : _mm512_maskz_loadu_pd(m, c.ri + k);
+        const __m512d rj = Uniform ? r_all : _mm512_maskz_loadu_pd(m, c.rj + k);
         // Masked-off lanes compute on zeros (inf and NaN, never stored or counted).
         const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
         const __m512d dist = _mm512_sqrt_pd(d2);
@@ -242,7 +248,9 @@ FB_AVX512_STAGE void evaluate(
                                sub(mul(a0, n1), mul(a1, n0)));
         const __m512d delta = sub(add(ri, rj), dist); // rsum - dist
         const __m512d m_ab =
-            _mm512_div_pd(one, add(_mm512_loadu_pd(c.imi + k), gather(m, jv, a.inv_mass)));
+            Uniform
+                ? m_ab_all
+                : _mm512_div_pd(one, add(_mm512_loadu_pd(c.imi + k), gather(m, jv, a.inv_mass)));
         __m512d s0 = _mm512_loadu_pd(c.s0 + k), s1 = _mm512_loadu_pd(c.s1 + k),
                 s2 = _mm512_loadu_pd(c.s2 + k);
         __m512d ft0, ft1, ft2, f_n;
@@ -259,6 +267,7 @@ FB_AVX512_STAGE void evaluate(
                     sub(mul(n1, ft2), mul(n2, ft1)),
                     sub(mul(n2, ft0), mul(n0, ft2)),
                     sub(mul(n0, ft1), mul(n1, ft0)));
+        // delta / min(d_i, d_j), with d = 2 r exactly
         // delta / min(d_i, d_j), with d = 2 r exactly
         const __m512d ratio = _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
         max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
@@ -351,25 +360,29 @@ FB_AVX512_INLINE __m512d owner_values(const Owners& o, __mmask8 m, const double*
 
 } // namespace
 
-FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in,
-                                        const LsdConstants& law,
-                                        double dt,
-                                        std::size_t begin,
-                                        std::size_t end,
-                                        std::size_t direct_end,
-                                        ContactStats acc) {
+namespace {
+
+template <bool Uniform>
+FB_AVX512 ContactStats block_loop(const BlockArrays& in,
+                                  const LsdConstants& law,
+                                  double dt,
+                                  std::size_t begin,
+                                  std::size_t end,
+                                  std::size_t direct_end,
+                                  ContactStats acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     Chunk c;
     Row row;
     int cnt = 0;
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
+    const __m512d r_all = _mm512_set1_pd(Uniform ? 0.5 * a.dia[0] : 0.0); // 0.5 * d, as below
     // The block's list entries eight at a time, across row boundaries (rows average ~5 entries:
     // one group per row left ~40 % of the lanes idle in the gathers below).
     const std::uint32_t e_first = a.offset[begin], e_last = a.offset[end];
     for (std::uint32_t e = e_first; e < e_last; e += lanes) {
         if (cnt > chunk_cap - lanes) {
-            evaluate(c, cnt, a, law, dt, acc);
+            evaluate<Uniform>(c, cnt, a, law, dt, acc);
             c.i[cnt] = ~std::uint32_t{0}; // the end of the chunk ends its last row
             accumulate(c, cnt, a, direct_end, row);
             cnt = 0;
@@ -397,12 +410,12 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in,
         own.rows = own.wide ? __mmask8(0) : __mmask8((2u << span) - 1);
         const __m512d xi0 = owner_values(own, m, a.x0), xi1 = owner_values(own, m, a.x1),
                       xi2 = owner_values(own, m, a.x2);
-        const __m512d ri = _mm512_mul_pd(half, owner_values(own, m, a.dia));
+        const __m512d ri = Uniform ? r_all : _mm512_mul_pd(half, owner_values(own, m, a.dia));
         const __m256i jv = _mm256_maskz_loadu_epi32(m, a.neighbor + e);
         const __m512d dx0 = _mm512_sub_pd(gather(m, jv, a.x0), xi0); // x_j - x_i
         const __m512d dx1 = _mm512_sub_pd(gather(m, jv, a.x1), xi1);
         const __m512d dx2 = _mm512_sub_pd(gather(m, jv, a.x2), xi2);
-        const __m512d rj = _mm512_mul_pd(half, gather(m, jv, a.dia));
+        const __m512d rj = Uniform ? r_all : _mm512_mul_pd(half, gather(m, jv, a.dia));
         const __m512d rsum = _mm512_add_pd(ri, rj);
         const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
         // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
@@ -434,16 +447,19 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in,
         _mm512_storeu_pd(c.dx0 + cnt, _mm512_maskz_compress_pd(touch, dx0));
         _mm512_storeu_pd(c.dx1 + cnt, _mm512_maskz_compress_pd(touch, dx1));
         _mm512_storeu_pd(c.dx2 + cnt, _mm512_maskz_compress_pd(touch, dx2));
-        _mm512_storeu_pd(c.ri + cnt, _mm512_maskz_compress_pd(touch, ri));
-        _mm512_storeu_pd(c.rj + cnt, _mm512_maskz_compress_pd(touch, rj));
+        if constexpr (!Uniform) {
+            _mm512_storeu_pd(c.ri + cnt, _mm512_maskz_compress_pd(touch, ri));
+            _mm512_storeu_pd(c.rj + cnt, _mm512_maskz_compress_pd(touch, rj));
+        }
         _mm512_storeu_pd(c.vi0 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u0)));
         _mm512_storeu_pd(c.vi1 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u1)));
         _mm512_storeu_pd(c.vi2 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.u2)));
         _mm512_storeu_pd(c.wi0 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w0)));
         _mm512_storeu_pd(c.wi1 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w1)));
         _mm512_storeu_pd(c.wi2 + cnt, _mm512_maskz_compress_pd(touch, owner_values(own, m, a.w2)));
-        _mm512_storeu_pd(c.imi + cnt,
-                         _mm512_maskz_compress_pd(touch, owner_values(own, m, a.inv_mass)));
+        if constexpr (!Uniform)
+            _mm512_storeu_pd(c.imi + cnt,
+                             _mm512_maskz_compress_pd(touch, owner_values(own, m, a.inv_mass)));
         // The springs of entries e..e+7 lie contiguous, x y z per entry: three loads and
         // a deinterleave instead of three gathers.
         const unsigned m24 = left >= lanes ? 0xffffffu : (1u << (3 * left)) - 1;
@@ -469,11 +485,26 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& in,
         cnt += std::popcount(static_cast<unsigned>(touch));
     }
     if (cnt > 0) {
-        evaluate(c, cnt, a, law, dt, acc);
+        evaluate<Uniform>(c, cnt, a, law, dt, acc);
         c.i[cnt] = ~std::uint32_t{0};
         accumulate(c, cnt, a, direct_end, row);
     }
     return acc;
+}
+
+} // namespace
+
+FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& a,
+                                        const LsdConstants& law,
+                                        double dt,
+                                        std::size_t begin,
+                                        std::size_t end,
+                                        std::size_t direct_end,
+                                        ContactStats acc) {
+    if (begin == end)
+        return acc;
+    return a.uniform ? block_loop<true>(a, law, dt, begin, end, direct_end, acc)
+                     : block_loop<false>(a, law, dt, begin, end, direct_end, acc);
 }
 
 namespace {

@@ -53,6 +53,9 @@ struct BlockArrays {
     // columns in its second pass). One vector read-modify-write per reaction instead of six
     // scalar ones: the scalar summing pass held a quarter of the B bed's profile (session 26).
     double* acc;
+    // Every particle has dia[0] and inv_mass[0] (a monodisperse bed of one material, as the
+    // Geldart-A class is): the loop skips their gathers and the m_ab division (same bits).
+    bool uniform;
 };
 
 inline constexpr std::size_t acc_stride = 8; // doubles per particle in BlockArrays::acc

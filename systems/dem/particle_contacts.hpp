@@ -110,7 +110,14 @@ public:
         if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
             pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
-            if (avx512_) { // the owner of every entry, so the vector loop needs no row search
+            if (avx512_) {
+                // One diameter and one inverse mass for all: the vector loop's uniform path.
+                // Both are fixed between list builds (a changed particle set rebuilds the list).
+                const double* const dia = d.comp(0);
+                const double* const im = inv_m.comp(0);
+                uniform_ = n > 0 && std::all_of(dia, dia + n, [&](double q) { return q == dia[0]; })
+                           && std::all_of(im, im + n, [&](double q) { return q == im[0]; });
+                // The owner of every entry, so the vector loop needs no row search.
                 row_of_.resize(nl.index.size());
                 parallel_for_blocks(n, [&](std::size_t b, std::size_t e) {
                     for (std::size_t i = b; i < e; ++i)
@@ -173,25 +180,10 @@ public:
             const double h = dt;
             if constexpr (std::is_same_v<Law, contact::LinearSpringDashpot>) {
                 if (avx512_) {
-                    const simd::BlockArrays a{x0,
-                                              x1,
-                                              x2,
-                                              u0,
-                                              u1,
-                                              u2,
-                                              w0,
-                                              w1,
-                                              w2,
-                                              dia,
-                                              im,
-                                              o,
-                                              nbr,
-                                              sl,
-                                              row_of_.data(),
-                                              spr,
-                                              tch,
-                                              buf,
-                                              lines};
+                    const simd::BlockArrays a{x0,  x1,  x2,  u0,    u1,
+                                              u2,  w0,  w1,  w2,    dia,
+                                              im,  o,   nbr, sl,    row_of_.data(),
+                                              spr, tch, buf, lines, uniform_};
                     const Law& l = laws[0];
                     return simd::lsd_block_avx512(a,
                                                   {l.k_n(), l.k_t(), l.mu_f(), l.c_n(), l.c_t()},
@@ -372,6 +364,7 @@ private:
     std::size_t count_;
     std::vector<Law> laws_;
     bool avx512_ = false;
+    bool uniform_ = false; // one diameter and inverse mass for all (set at each list build)
     WallLoop<Law> walls_;
     std::vector<std::uint32_t> row_of_; // owner row per list entry (the vector loop's)
 

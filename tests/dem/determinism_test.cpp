@@ -125,14 +125,17 @@ TEST_CASE("N + N steps with a restart in between equal 2N steps bit for bit") {
 // Why: the AVX-512 contact loop is claimed to do the scalar loop's arithmetic in the scalar
 // loop's order (contacts_avx512.hpp), so that the kernel a CPU picks never changes a result.
 // A polydisperse settling bed exercises the compaction, sliding, ended contacts and crossing
-// slots; every bit of state must agree after 1500 steps.
+// slots; a monodisperse one the loop's uniform path (one radius and mass: no gathers of them);
+// every bit of state must agree after 1500 steps.
 TEST_CASE("the AVX-512 contact loop gives the scalar loop's bits") {
     if (!dem::simd::avx512_supported()) {
         MESSAGE("this CPU has no AVX-512: only the scalar loop exists here");
         return;
     }
     const dem::simd::Kernel before = dem::simd::contact_kernel();
-    const std::vector<std::string> poly = {"geldart_b.d_sigma=3e-5"};
+    std::vector<std::string> poly = {"geldart_b.d_sigma=3e-5"};
+    SUBCASE("polydisperse") {}
+    SUBCASE("monodisperse") { poly.clear(); }
     dem::simd::set_contact_kernel(dem::simd::Kernel::scalar);
     auto a = small_bed(poly);
     dem::simd::set_contact_kernel(dem::simd::Kernel::avx512);
