@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -328,9 +329,12 @@ ReportResult write_report(const std::string& run_dir, int track) {
         const std::size_t n = eps_pics.size(), show = std::min<std::size_t>(n, 8);
         for (std::size_t s = 0; s < show; ++s) {
             const std::string e = eps_pics[show == 1 ? 0 : s * (n - 1) / (show - 1)];
-            const std::string t = e.substr(4, e.size() - 4 - 4);
-            doc.push_back({Block::image, "porosity, t = " + t, "pictures/" + e, {}});
-            doc.push_back({Block::image, "tracer, t = " + t, "pictures/conc_" + e.substr(4), {}});
+            // The file name holds the time zero-padded for sorting ("eps_0201.0000ms.png");
+            // the caption gives it as a number.
+            char t[32];
+            std::snprintf(t, sizeof t, "%.2f ms", std::strtod(e.c_str() + 4, nullptr));
+            doc.push_back({Block::image, std::string("porosity, t = ") + t, "pictures/" + e, {}});
+            doc.push_back({Block::image, std::string("tracer, t = ") + t, "pictures/conc_" + e.substr(4), {}});
             res.pictures += 2;
         }
     }
