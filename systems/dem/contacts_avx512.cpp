@@ -282,10 +282,10 @@ FB_AVX512_STAGE void evaluate(
 // the owner's into its row sum, which goes into the owner's accumulator at the row's last
 // contact. Branch-free over the rows: at a row's first contact the sums restart from +0.0 and
 // the accumulator is read (nothing writes it between then and the row's end: its partners all
-// have larger indices), and the row's total is stored by a masked store at the contact where
-// the next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a
-// row that goes on in the next chunk is stored once more at its true end. A branch on "new
-// row" mispredicted about once per particle.
+// have larger indices), and the row's total goes into the accumulator at the contact where the
+// next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a row
+// that goes on in the next chunk is stored once more at its true end. A branch on "new row"
+// mispredicted about once per particle.
 FB_AVX512_STAGE void
 accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end, Row& row_io) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers

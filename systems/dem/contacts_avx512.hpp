@@ -5,7 +5,8 @@
 // contact's chain of roots and divisions (normal -> spring projection -> Coulomb -> force) and
 // on a mispredicted "touching?" branch for every other list entry; here the touching entries of
 // a chunk of rows are first compacted (no branch), then evaluated in 8-wide vectors, then their
-// forces are summed by one scalar pass in list order.
+// forces are summed in list order by one pass that adds each contact's six values as one vector
+// (BlockArrays::acc).
 //
 // The arithmetic is the scalar loop's, operation for operation, in the same order, with IEEE
 // roots and divisions and no fused multiply-add (-ffp-contract=off), and the sums are taken in
