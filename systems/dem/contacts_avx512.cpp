@@ -45,7 +45,10 @@ namespace {
 // full-width store of a compressed vector never runs past the end.
 constexpr int chunk_cap = 256;
 constexpr int lanes = 8;
-constexpr std::uint32_t ahead_entries = 80; // spring prefetch distance: ~16 rows, ~1 KB of springs
+// The spring prefetch distance: 640 entries (~130 rows, 7.7 KB of springs). 80 was enough while
+// the springs sat in L3 (the B bed, 4.2 MB of them); the study's A bed has 16 MB, and from memory
+// 640 ahead gave its contact loop 0.86-1.0 (median 0.92, 7 pairs), the B bed 1.00.
+constexpr std::uint32_t ahead_entries = 640;
 constexpr std::size_t wall_ahead = 16;      // the wall loop's, in near-wall particles
 
 struct Chunk {
