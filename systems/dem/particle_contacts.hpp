@@ -146,7 +146,7 @@ public:
         // second pass copies into the force and torque columns.
         if (avx512_ && acc_.size() != n)
             acc_.resize(n);
-        double* const acc_lines = avx512_ ? acc_.data()->v : nullptr;
+        double* const acc_lines = avx512_ && n > 0 ? acc_.data()->v : nullptr;
 
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
