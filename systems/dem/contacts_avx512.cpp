@@ -344,6 +344,24 @@ accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end,
     row_io.base = base;
 }
 
+// Clear the lines up to the largest index the sums of chunk c touch (its last owner, as rows
+// increase, and its partners), never at or past zero_end, before accumulate() adds to them
+// (lsd_block_avx512; n > 0).
+FB_AVX512_INLINE void
+clear_lines(const Chunk& c, int n, double* acc, std::size_t zero_end, std::size_t& zeroed) {
+    __m512i top = _mm512_set1_epi32(int(c.i[n - 1]));
+    for (int q = 0; q < n; q += 16) {
+        const __mmask16 m = n - q >= 16 ? __mmask16(0xffff) : __mmask16((1u << (n - q)) - 1);
+        top = _mm512_mask_max_epu32(top, m, top, _mm512_maskz_loadu_epi32(m, c.j + q));
+    }
+    const std::size_t want = std::min<std::size_t>(
+        zero_end, std::size_t{static_cast<std::uint32_t>(_mm512_reduce_max_epu32(top))} + 1);
+    if (want > zeroed) {
+        std::fill(acc + acc_stride * zeroed, acc + acc_stride * want, 0.0);
+        zeroed = want;
+    }
+}
+
 // The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
 // consecutive, so when span < 8 one load of span + 1 values and a permute give all eight (the
 // common case: a row has ~5 entries); a group that spans more rows (empty rows between) gathers.
@@ -372,9 +390,12 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
                                   std::size_t begin,
                                   std::size_t end,
                                   std::size_t direct_end,
+                                  std::size_t zero_end,
+                                  std::size_t& zeroed_io,
                                   ContactStats acc) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     Chunk c;
+    std::size_t zeroed = zeroed_io;
     Row row;
     int cnt = 0;
     const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
@@ -386,6 +407,7 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
     for (std::uint32_t e = e_first; e < e_last; e += lanes) {
         if (cnt > chunk_cap - lanes) {
             evaluate<Uniform>(c, cnt, a, law, dt, acc);
+            clear_lines(c, cnt, a.acc, zero_end, zeroed);
             c.i[cnt] = ~std::uint32_t{0}; // the end of the chunk ends its last row
             accumulate(c, cnt, a, direct_end, row);
             cnt = 0;
@@ -489,9 +511,17 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
     }
     if (cnt > 0) {
         evaluate<Uniform>(c, cnt, a, law, dt, acc);
+        clear_lines(c, cnt, a.acc, zero_end, zeroed);
         c.i[cnt] = ~std::uint32_t{0};
         accumulate(c, cnt, a, direct_end, row);
     }
+    // The block's own rows end cleared or summed, with contacts or without (the second pass
+    // reads every line).
+    if (end > zeroed) {
+        std::fill(a.acc + acc_stride * zeroed, a.acc + acc_stride * end, 0.0);
+        zeroed = end;
+    }
+    zeroed_io = zeroed;
     return acc;
 }
 
@@ -503,11 +533,13 @@ FB_AVX512 ContactStats lsd_block_avx512(const BlockArrays& a,
                                         std::size_t begin,
                                         std::size_t end,
                                         std::size_t direct_end,
+                                        std::size_t zero_end,
+                                        std::size_t& zeroed,
                                         ContactStats acc) {
     if (begin == end)
         return acc;
-    return a.uniform ? block_loop<true>(a, law, dt, begin, end, direct_end, acc)
-                     : block_loop<false>(a, law, dt, begin, end, direct_end, acc);
+    return a.uniform ? block_loop<true>(a, law, dt, begin, end, direct_end, zero_end, zeroed, acc)
+                     : block_loop<false>(a, law, dt, begin, end, direct_end, zero_end, zeroed, acc);
 }
 
 namespace {
@@ -677,6 +709,8 @@ ContactStats lsd_block_avx512(const BlockArrays&,
                               std::size_t,
                               std::size_t,
                               std::size_t,
+                              std::size_t,
+                              std::size_t&,
                               ContactStats acc) {
     return acc; // never called: avx512_supported() is false off x86-64
 }

@@ -62,14 +62,23 @@ struct BlockArrays {
 inline constexpr std::size_t acc_stride = 8; // doubles per particle in BlockArrays::acc
 
 // Rows [begin, end): a partner below direct_end takes its reaction straight into its accumulator,
-// one at or past it into its crossing slot (ParticleContacts: the caller clears the accumulators
-// and orders the blocks). Returns acc updated with this block's contacts.
+// one at or past it into its crossing slot (ParticleContacts orders the blocks). Returns acc
+// updated with this block's contacts.
+//
+// The block clears the lines it uses just before it first adds to them, never past zero_end:
+// lines [zeroed, zero_end) hold stale values on entry, and on return [zeroed, max(end, zeroed))
+// are cleared or summed into (zeroed is updated). Why not clear them all up front: the study's
+// A bed has 17 438 rows per block, and the two blocks' lines (2.2 MB) overflow the L2 cache, so
+// every partner's first add read its cleared line back from L3; cleared a chunk ahead, it is
+// still in L2.
 [[nodiscard]] ContactStats lsd_block_avx512(const BlockArrays& a,
                                             const LsdConstants& law,
                                             double dt,
                                             std::size_t begin,
                                             std::size_t end,
                                             std::size_t direct_end,
+                                            std::size_t zero_end,
+                                            std::size_t& zeroed,
                                             ContactStats acc);
 
 // The particle-wall loop of WallLoop (wall_contacts.hpp) for the same law, over near-wall particles

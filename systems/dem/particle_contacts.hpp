@@ -155,6 +155,8 @@ public:
         auto owners = [&](std::size_t begin,
                           std::size_t end,
                           std::size_t direct_end,
+                          std::size_t zero_end,
+                          std::size_t& zeroed,
                           ContactStats acc) {
             // Every pointer the loop uses is a local of this call. Captured by reference, each
             // was reloaded from memory after every store through `touching` (a uint8_t store may
@@ -191,6 +193,8 @@ public:
                                                   begin,
                                                   end,
                                                   direct_end,
+                                                  zero_end,
+                                                  zeroed,
                                                   acc);
                 }
             }
@@ -312,12 +316,8 @@ public:
         auto& wall_stats = v.template get<WallContactStats>();
         const std::size_t block = nl.block;
         const std::size_t blocks = (n + block - 1) / block;
+        zeroed_.resize(blocks);
         auto zero = [&](std::size_t begin, std::size_t end) {
-            if (acc_lines != nullptr) {
-                std::fill(
-                    acc_lines + simd::acc_stride * begin, acc_lines + simd::acc_stride * end, 0.0);
-                return;
-            }
             for (int k = 0; k < 3; ++k) {
                 std::fill(fp[k] + begin, fp[k] + end, 0.0);
                 std::fill(tp[k] + begin, tp[k] + end, 0.0);
@@ -326,9 +326,14 @@ public:
         auto block_range = [&](std::size_t b, Acc acc) {
             const std::size_t begin = b * block, end = std::min(n, (b + 1) * block);
             const std::size_t next_end = std::min(n, (b + 2) * block);
-            if (b % 2 == 0)
+            // The scalar loop's columns are cleared here; the vector loop clears its lines as
+            // it reaches them (lsd_block_avx512), an odd block from where the even block before
+            // it stopped, and never into the even block after it (already summed).
+            if (b % 2 == 0 && acc_lines == nullptr)
                 zero(begin, next_end);
-            acc.pairs = owners(begin, end, next_end, acc.pairs);
+            std::size_t zeroed = b % 2 == 0 ? begin : std::max(begin, zeroed_[b - 1]);
+            acc.pairs = owners(begin, end, next_end, b % 2 == 0 ? next_end : end, zeroed, acc.pairs);
+            zeroed_[b] = zeroed;
             const auto [q_begin, q_end] = walls_.rows(begin, end);
             acc.walls = walls_.run(dt, q_begin, q_end, acc.walls);
             return acc;
@@ -374,6 +379,7 @@ private:
 
     std::vector<Line> acc_;    // the vector loop's accumulators, one line per particle
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
+    std::vector<std::size_t> zeroed_; // per block: the vector loop's lines cleared below this
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for
 };
 
