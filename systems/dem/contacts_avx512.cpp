@@ -10,6 +10,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <algorithm>
 #include <bit>
+#include <limits>
 #include <immintrin.h>
 
 namespace fb::dem::simd {
@@ -225,6 +226,7 @@ FB_AVX512_STAGE void evaluate(
     // Uniform: 0.5 * d and 1 / (1/m + 1/m), the general path's operations on equal values.
     const __m512d r_all = _mm512_set1_pd(Uniform ? 0.5 * a.dia[0] : 0.0);
     const __m512d m_ab_all = _mm512_set1_pd(Uniform ? 1.0 / (a.inv_mass[0] + a.inv_mass[0]) : 0.0);
+    __m512d max_delta = _mm512_set1_pd(-std::numeric_limits<double>::infinity());
     for (int k = 0; k < n; k += lanes) {
         const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
         const __m256i jv = _mm256_maskz_loadu_epi32(m, c.j + k);
@@ -270,12 +272,24 @@ FB_AVX512_STAGE void evaluate(
                     sub(mul(n1, ft2), mul(n2, ft1)),
                     sub(mul(n2, ft0), mul(n0, ft2)),
                     sub(mul(n0, ft1), mul(n1, ft0)));
-        // delta / min(d_i, d_j), with d = 2 r exactly
-        // delta / min(d_i, d_j), with d = 2 r exactly
-        const __m512d ratio = _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
-        max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
+        // delta / min(d_i, d_j), with d = 2 r exactly. Uniform: one divisor, and a correctly
+        // rounded division by a positive constant is monotonic, so the largest quotient is the
+        // largest delta's (divided once, below).
+        if constexpr (Uniform) {
+            max_delta = _mm512_mask_max_pd(max_delta, m, max_delta, delta);
+        } else {
+            const __m512d ratio =
+                _mm512_div_pd(delta, mul(_mm512_set1_pd(2.0), _mm512_min_pd(ri, rj)));
+            max_ratio = std::max(max_ratio, _mm512_mask_reduce_max_pd(m, ratio));
+        }
         acc.contacts += std::popcount(static_cast<unsigned>(m));
         acc.sliding += std::popcount(static_cast<unsigned>(slide));
+    }
+    if constexpr (Uniform) {
+        if (n > 0)
+            max_ratio = std::max(max_ratio,
+                                 _mm512_reduce_max_pd(max_delta)
+                                     / (2.0 * std::min(r_all[0], r_all[0])));
     }
     acc.max_overlap_ratio = max_ratio;
 }
