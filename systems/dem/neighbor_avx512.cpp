@@ -20,7 +20,7 @@ candidates_avx512(const CandidateProbe& p,
                   std::uint32_t* apart) {
     const __m512d xi = _mm512_set1_pd(p.x), yi = _mm512_set1_pd(p.y), zi = _mm512_set1_pd(p.z);
     const __m512d ri = _mm512_set1_pd(p.r), skin = _mm512_set1_pd(p.skin);
-    const __m512d half = _mm512_set1_pd(0.5), zero = _mm512_setzero_pd();
+    const __m512d half = _mm512_set1_pd(0.5);
     const __m256i self = _mm256_set1_epi32(static_cast<int>(p.i));
     std::uint32_t nt = 0, na = 0;
     for (int k = 0; k < ranges; ++k)
@@ -31,10 +31,10 @@ candidates_avx512(const CandidateProbe& p,
             m = _mm256_mask_cmpgt_epu32_mask(m, j, self); // half list: j > i
             if (m == 0)
                 continue;
-            const __m512d xj = _mm512_mask_i32gather_pd(zero, m, j, p.x0, 8);
-            const __m512d yj = _mm512_mask_i32gather_pd(zero, m, j, p.x1, 8);
-            const __m512d zj = _mm512_mask_i32gather_pd(zero, m, j, p.x2, 8);
-            const __m512d dj = _mm512_mask_i32gather_pd(zero, m, j, p.dia, 8);
+            const __m512d xj = _mm512_maskz_loadu_pd(m, p.b0 + q);
+            const __m512d yj = _mm512_maskz_loadu_pd(m, p.b1 + q);
+            const __m512d zj = _mm512_maskz_loadu_pd(m, p.b2 + q);
+            const __m512d dj = _mm512_maskz_loadu_pd(m, p.bdia + q);
             // dx = x0[j] - xi, ...; touch = ri + 0.5 dia[j]; cut = touch + skin;
             // d2 = dx dx + dy dy + dz dz (left to right)
             const __m512d dx = _mm512_sub_pd(xj, xi), dy = _mm512_sub_pd(yj, yi),

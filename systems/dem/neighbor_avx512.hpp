@@ -21,6 +21,10 @@ namespace fb::dem::simd {
 struct CandidateProbe {
     const double *x0, *x1, *x2, *dia; // the reference positions [m] and diameters [m]
     const std::uint32_t* sorted;      // the particles in bin order
+    // x0, x1, x2 and dia in that order (b0[q] = x0[sorted[q]], ...): the vector loop reads a
+    // range's candidates with plain loads instead of four gathers per eight (built once per
+    // list build; the same values, so the same list).
+    const double *b0, *b1, *b2, *bdia;
     double x, y, z;                   // the probe's position [m]
     double r;                         // its radius [m]
     double skin;                      // [m]

@@ -151,6 +151,18 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     // (the three bins of a (z, y) row are consecutive, the bins being numbered x fastest), in
     // the order z, y, then x and index. A bin lists its particles in increasing index.
     const bool use_avx512 = simd::contact_kernel() == simd::Kernel::avx512;
+    // The vector loop's copies of the positions and diameters in bin order (CandidateProbe).
+    std::vector<double> in_bins(use_avx512 ? 4 * n : 0);
+    if (use_avx512)
+        parallel_for_blocks(n, [&](std::size_t b, std::size_t e) {
+            for (std::size_t q = b; q < e; ++q) {
+                const std::uint32_t j = sorted[q];
+                in_bins[q] = ref(j, 0);
+                in_bins[n + q] = ref(j, 1);
+                in_bins[2 * n + q] = ref(j, 2);
+                in_bins[3 * n + q] = diameter[j];
+            }
+        });
     constexpr std::size_t chunk = 1024;
     const std::size_t chunks = (n + chunk - 1) / chunk;
     std::vector<std::vector<std::uint32_t>> rows(chunks), near(chunks), crossing(chunks);
@@ -184,8 +196,22 @@ void build_neighbor_list(NeighborList& nl, FieldSpan<const double, 3> ref,
     auto fill_chunk = [&](std::size_t k) {
         // Raw pointers in locals: through the spans and vectors captured by reference, each was
         // reloaded after every store of the loop (a store that may alias them).
-        simd::CandidateProbe p{ref.comp(0), ref.comp(1), ref.comp(2), diameter.comp(0),
-                               sorted.data(), 0, 0, 0, 0, skin, 0};
+        const double* const bp = in_bins.data();
+        simd::CandidateProbe p{ref.comp(0),
+                               ref.comp(1),
+                               ref.comp(2),
+                               diameter.comp(0),
+                               sorted.data(),
+                               bp,
+                               bp + n,
+                               bp + 2 * n,
+                               bp + 3 * n,
+                               0,
+                               0,
+                               0,
+                               0,
+                               skin,
+                               0};
         const std::uint32_t* const st = start.data();
         std::vector<std::uint32_t>& out = rows[k];
         std::vector<std::uint32_t> later; // this row's pairs that do not touch yet
