@@ -287,9 +287,7 @@ FB_AVX512_STAGE void evaluate(
     }
     if constexpr (Uniform) {
         if (n > 0)
-            max_ratio = std::max(max_ratio,
-                                 _mm512_reduce_max_pd(max_delta)
-                                     / (2.0 * std::min(r_all[0], r_all[0])));
+            max_ratio = std::max(max_ratio, _mm512_reduce_max_pd(max_delta) / (2.0 * r_all[0]));
     }
     acc.max_overlap_ratio = max_ratio;
 }
