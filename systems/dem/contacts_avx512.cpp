@@ -356,6 +356,14 @@ accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end,
     row_io.base = base;
 }
 
+// Lines [zeroed, to) cleared, zeroed moved up to `to` (nothing when to <= zeroed).
+FB_AVX512_INLINE void clear_up_to(double* acc, std::size_t to, std::size_t& zeroed) {
+    if (to > zeroed) {
+        std::fill(acc + acc_stride * zeroed, acc + acc_stride * to, 0.0);
+        zeroed = to;
+    }
+}
+
 // Clear the lines up to the largest index the sums of chunk c touch (its last owner, as rows
 // increase, and its partners), never at or past zero_end, before accumulate() adds to them
 // (lsd_block_avx512; n > 0).
@@ -366,12 +374,11 @@ clear_lines(const Chunk& c, int n, double* acc, std::size_t zero_end, std::size_
         const __mmask16 m = n - q >= 16 ? __mmask16(0xffff) : __mmask16((1u << (n - q)) - 1);
         top = _mm512_mask_max_epu32(top, m, top, _mm512_maskz_loadu_epi32(m, c.j + q));
     }
-    const std::size_t want = std::min<std::size_t>(
-        zero_end, std::size_t{static_cast<std::uint32_t>(_mm512_reduce_max_epu32(top))} + 1);
-    if (want > zeroed) {
-        std::fill(acc + acc_stride * zeroed, acc + acc_stride * want, 0.0);
-        zeroed = want;
-    }
+    clear_up_to(acc,
+                std::min<std::size_t>(
+                    zero_end,
+                    std::size_t{static_cast<std::uint32_t>(_mm512_reduce_max_epu32(top))} + 1),
+                zeroed);
 }
 
 // The owners' values of eight entries: lane k belongs to row i0 + r_k. Rows i0 .. i0 + span are
@@ -529,10 +536,7 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
     }
     // The block's own rows end cleared or summed, with contacts or without (the second pass
     // reads every line).
-    if (end > zeroed) {
-        std::fill(a.acc + acc_stride * zeroed, a.acc + acc_stride * end, 0.0);
-        zeroed = end;
-    }
+    clear_up_to(a.acc, end, zeroed);
     zeroed_io = zeroed;
     return acc;
 }
