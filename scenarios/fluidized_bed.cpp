@@ -597,6 +597,12 @@ std::unique_ptr<Simulation> build_coupled(const ParamSet& p, const CoupledOption
     sim->add_probe({"cg_iterations", [](World& wd) {
                         return double(wd.get<gas::PressureSolverStats>().last_iterations);
                     }});
+    // Builds triggered by displacement since the bed was made (kept by checkpoints), as
+    // settle-bed reports them: a bubbling bed rebuilds far more often than a settled one, and
+    // each build costs several particle steps (bench/README.md, "The neighbour list in a
+    // bubbling bed").
+    sim->add_probe({"neighbor_rebuilds [-]",
+                    [](World& wd) { return double(wd.get<dem::NeighborList>().rebuilds); }});
     return sim;
 }
 
