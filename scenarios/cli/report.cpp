@@ -483,13 +483,35 @@ ReportResult write_report(const std::string& run_dir, int track) {
         const double d_b = window_mean(s.d_b, avg), u_b = window_mean(u, avg);
         const std::string avg_over = w.size() ? "window" : "whole track (empty window)";
         std::map<std::string, int> ev;
-        std::string ev_text;
+        std::vector<const BubbleEvent*> mine;
         for (const auto& e : rec.events)
             if (e.threshold == thr_v) {
                 ++ev[e.kind];
                 if (e.id == id || e.other == id)
-                    ev_text += (ev_text.empty() ? "" : "; ") + e.kind + " at " + fmt(e.time) + " s";
+                    mine.push_back(&e);
             }
+        // Every event while there are few; past that (a Geldart-B bubble takes in and sheds
+        // voids hundreds of times) the others by time and the coalescences and splits as counts
+        // with their first and last times: bubble_events.csv keeps them all.
+        constexpr std::size_t listed_events = 12;
+        std::string ev_text;
+        std::map<std::string, std::pair<int, std::pair<double, double>>> merged;
+        for (const BubbleEvent* e : mine) {
+            const bool often = mine.size() > listed_events
+                               && (e->kind == "coalesced" || e->kind == "split");
+            if (!often) {
+                ev_text += (ev_text.empty() ? "" : "; ") + e->kind + " at " + fmt(e->time) + " s";
+                continue;
+            }
+            auto it = merged.try_emplace(e->kind, 0, std::pair{e->time, e->time}).first;
+            ++it->second.first;
+            it->second.second.second = e->time;
+        }
+        for (const auto& [kind, m] : merged)
+            ev_text += (ev_text.empty() ? "" : "; ") + kind + " " + std::to_string(m.first) +
+                       " times, " + fmt(m.second.first) + " .. " + fmt(m.second.second) + " s";
+        if (!merged.empty())
+            ev_text += " (each in bubble_events.csv)";
         std::string counts;
         for (const auto& [k, n] : ev)
             counts += (counts.empty() ? "" : ", ") + k + " " + std::to_string(n);
