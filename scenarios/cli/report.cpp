@@ -494,8 +494,12 @@ ReportResult write_report(const std::string& run_dir, int track) {
         // voids hundreds of times) the others by time and the coalescences and splits as counts
         // with their first and last times: bubble_events.csv keeps them all.
         constexpr std::size_t listed_events = 12;
+        struct Runs {
+            int n = 0;
+            double first = 0, last = 0; // [s]; events come in time order
+        };
         std::string ev_text;
-        std::map<std::string, std::pair<int, std::pair<double, double>>> merged;
+        std::map<std::string, Runs> merged;
         for (const BubbleEvent* e : mine) {
             const bool often = mine.size() > listed_events
                                && (e->kind == "coalesced" || e->kind == "split");
@@ -503,13 +507,14 @@ ReportResult write_report(const std::string& run_dir, int track) {
                 ev_text += (ev_text.empty() ? "" : "; ") + e->kind + " at " + fmt(e->time) + " s";
                 continue;
             }
-            auto it = merged.try_emplace(e->kind, 0, std::pair{e->time, e->time}).first;
-            ++it->second.first;
-            it->second.second.second = e->time;
+            Runs& r = merged[e->kind];
+            if (r.n++ == 0)
+                r.first = e->time;
+            r.last = e->time;
         }
-        for (const auto& [kind, m] : merged)
-            ev_text += (ev_text.empty() ? "" : "; ") + kind + " " + std::to_string(m.first) +
-                       " times, " + fmt(m.second.first) + " .. " + fmt(m.second.second) + " s";
+        for (const auto& [kind, r] : merged)
+            ev_text += (ev_text.empty() ? "" : "; ") + kind + " " + std::to_string(r.n) +
+                       " times, " + fmt(r.first) + " .. " + fmt(r.last) + " s";
         if (!merged.empty())
             ev_text += " (each in bubble_events.csv)";
         std::string counts;
