@@ -18,10 +18,10 @@ struct InvMass         : FieldOf<double, 1, K::particle> { static constexpr std:
 struct InvInertia      : FieldOf<double, 1, K::particle> { static constexpr std::string_view name = "inv_inertia"; };            // [1/(kg m^2)], sphere I = m d^2/10
 struct Material        : FieldOf<std::uint8_t, 1, K::particle> { static constexpr std::string_view name = "material"; };         // index into the material table
 // One accumulator per force producer, so producers can run side by side; the integrator sums them.
+// The contact columns hold the particle pairs and the walls (checkpoint format 1 had the walls in
+// columns of their own, wall_force and wall_torque: engine/checkpoint.hpp).
 struct ContactForce    : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "contact_force"; };          // [N]
 struct ContactTorque   : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "contact_torque"; };         // [N m]
-struct WallForce       : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "wall_force"; };             // [N]
-struct WallTorque      : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "wall_torque"; };            // [N m]
 struct DragForce       : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "drag_force"; };             // [N]
 struct PressureForce   : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "pressure_force"; };         // [N]
 // clang-format on

@@ -103,9 +103,10 @@ std::vector<char> read_verified(const std::string& path) {
         throw CheckpointError("'" + path + "' is not a fluidbed checkpoint");
     std::uint32_t version = 0;
     std::memcpy(&version, b.data() + sizeof magic, 4);
-    if (version != checkpoint_format_version)
+    if (version < checkpoint_oldest_readable_version || version > checkpoint_format_version)
         throw CheckpointError("checkpoint '" + path + "' has format version " +
-                              std::to_string(version) + "; this build reads version " +
+                              std::to_string(version) + "; this build reads versions " +
+                              std::to_string(checkpoint_oldest_readable_version) + " to " +
                               std::to_string(checkpoint_format_version));
     if (b.size() < sizeof magic + 4 + 8 + sizeof trailer ||
         std::memcmp(b.data() + b.size() - sizeof trailer, trailer, sizeof trailer) != 0)
@@ -117,6 +118,24 @@ std::vector<char> read_verified(const std::string& path) {
         throw CheckpointError("checkpoint '" + path + "' is corrupted (checksum mismatch)");
     b.resize(body);
     return b;
+}
+
+// Format 1 to 2: column `into` (3 doubles per entity) += part (its 3 components one after the
+// other), where the set has it and the file had the part.
+void add_into(EntitySet& s, std::string_view into, const std::vector<double>& part) {
+    ColumnBase* a = nullptr;
+    s.for_each_column([&](ColumnBase& c) {
+        if (c.name() == into)
+            a = &c;
+    });
+    if (part.empty() || !a || a->rank() != 3 || a->value_bytes() != sizeof(double))
+        return;
+    for (int k = 0; k < 3; ++k) {
+        auto* x = static_cast<double*>(a->data(k));
+        const double* y = part.data() + static_cast<std::size_t>(k) * a->size();
+        for (std::size_t i = 0; i < a->size(); ++i)
+            x[i] += y[i];
+    }
 }
 
 CheckpointHeader parse_header(Reader& r) {
@@ -208,14 +227,13 @@ CheckpointHeader read_checkpoint(const std::string& path, World& world) {
         EntitySet& s = world.set(kind);
         const auto n = r.pod<std::uint64_t>();
         const auto ncol = r.pod<std::uint32_t>();
+        // Format 1 kept the particles' wall contacts in columns of their own (checkpoint.hpp).
+        const bool v1_walls = h.version < 2 && kind == EntityKind::particle;
+        std::vector<double> wall_force, wall_torque;
         std::uint32_t have = 0;
         s.for_each_column([&](ColumnBase&) { ++have; });
-        if (ncol != have)
-            throw CheckpointError("checkpoint '" + path + "': set '" +
-                                  std::string(entity_kind_name(kind)) + "' has " +
-                                  std::to_string(ncol) + " fields, this scenario has " +
-                                  std::to_string(have));
         s.resize(n);
+        std::uint32_t matched = 0;
         for (std::uint32_t c = 0; c < ncol; ++c) {
             const std::string name = r.str();
             const auto rank = r.pod<std::uint32_t>();
@@ -225,12 +243,27 @@ CheckpointHeader read_checkpoint(const std::string& path, World& world) {
                 if (cc.name() == name)
                     col = &cc;
             });
+            if (!col && v1_walls && (name == "wall_force" || name == "wall_torque") && rank == 3 &&
+                bytes == sizeof(double)) {
+                auto& into = name == "wall_force" ? wall_force : wall_torque;
+                into.resize(3 * n);
+                r.raw(into.data(), 3 * n * bytes);
+                continue;
+            }
             if (!col || col->rank() != static_cast<int>(rank) || col->value_bytes() != bytes)
                 throw CheckpointError("checkpoint '" + path + "': field '" + name +
                                       "' does not match this scenario's fields");
+            ++matched;
             for (std::uint32_t comp = 0; comp < rank; ++comp)
                 r.raw(col->data(static_cast<int>(comp)), n * bytes);
         }
+        if (matched != have)
+            throw CheckpointError("checkpoint '" + path + "': set '" +
+                                  std::string(entity_kind_name(kind)) + "' has " +
+                                  std::to_string(matched) + " of this scenario's " +
+                                  std::to_string(have) + " fields");
+        add_into(s, "contact_force", wall_force);
+        add_into(s, "contact_torque", wall_torque);
     }
     const auto nres = r.pod<std::uint32_t>();
     for (std::uint32_t i = 0; i < nres; ++i) {

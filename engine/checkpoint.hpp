@@ -18,7 +18,13 @@
 
 namespace fb {
 
-inline constexpr std::uint32_t checkpoint_format_version = 1;
+// Version 2: particle::ContactForce / ContactTorque hold the wall contacts as well (the DEM
+// contact pass adds them in). Version 1 kept those in particle columns of their own, wall_force
+// and wall_torque; its files are still read: those two columns are added into the contact
+// columns (contact + wall per component, the sum the contact pass forms now), so a run continued
+// from one goes on bit for bit as the build that wrote it would have.
+inline constexpr std::uint32_t checkpoint_format_version = 2;
+inline constexpr std::uint32_t checkpoint_oldest_readable_version = 1;
 
 struct CheckpointHeader {
     std::uint32_t version = 0;

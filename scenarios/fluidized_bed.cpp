@@ -210,9 +210,8 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
 template <class Law>
 Schedule particle_schedule(World& w, const dem::MaterialTable& mt, const drag::DragModel& drag,
                            int drag_interval, coupling::MappingScheme scheme) {
-    using F = ForceSum<particle::ContactForce, particle::WallForce, particle::DragForce,
-                       particle::PressureForce>;
-    using T = TorqueSum<particle::ContactTorque, particle::WallTorque>;
+    using F = ForceSum<particle::ContactForce, particle::DragForce, particle::PressureForce>;
+    using T = TorqueSum<particle::ContactTorque>;
     Schedule inner(w, "particles");
     dem::add_dem_step<Law, F, T>(inner, mt,
                                  [&](Schedule& s) { s.add<coupling::DragForces>(drag, drag_interval, scheme); });

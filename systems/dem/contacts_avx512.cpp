@@ -563,6 +563,7 @@ namespace {
 // Wall contacts of a run of near-wall particles, compacted, and their results.
 struct WallChunk {
     alignas(64) std::uint32_t i[chunk_cap + lanes];
+    alignas(64) std::uint32_t q[chunk_cap + lanes]; // the particle's near-wall entry (output)
     alignas(64) std::uint8_t wall[chunk_cap + lanes];
     alignas(64) double delta[chunk_cap + lanes], d[chunk_cap + lanes], m[chunk_cap + lanes];
     alignas(64) double mu[chunk_cap + lanes];
@@ -632,15 +633,16 @@ FB_AVX512_STAGE void accumulate_walls(const WallChunk& c, int n, const WallArray
         a.spring[3 * w][i] = c.s0[q];
         a.spring[3 * w + 1][i] = c.s1[q];
         a.spring[3 * w + 2][i] = c.s2[q];
-        a.f0[i] += c.F0[q];
-        a.f1[i] += c.F1[q];
-        a.f2[i] += c.F2[q];
+        double* const out = a.ft + 6 * std::size_t{c.q[q]};
+        out[0] += c.F0[q];
+        out[1] += c.F1[q];
+        out[2] += c.F2[q];
         // cross(ri * nrm, F_t), as Vec3 computes it
         const double ri = 0.5 * c.d[q];
         const double r0 = ri * c.n0[q], r1 = ri * c.n1[q], r2 = ri * c.n2[q];
-        a.t0[i] += r1 * c.T2[q] - r2 * c.T1[q];
-        a.t1[i] += r2 * c.T0[q] - r0 * c.T2[q];
-        a.t2[i] += r0 * c.T1[q] - r1 * c.T0[q];
+        out[3] += r1 * c.T2[q] - r2 * c.T1[q];
+        out[4] += r2 * c.T0[q] - r0 * c.T2[q];
+        out[5] += r0 * c.T1[q] - r1 * c.T0[q];
     }
 }
 
@@ -678,8 +680,7 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in,
         const std::size_t i = near[q];
         const double ri = 0.5 * a.dia[i];
         std::uint8_t bits = a.mask[i];
-        a.f0[i] = a.f1[i] = a.f2[i] = 0.0; // the scalar loop's fi, ti start at zero
-        a.t0[i] = a.t1[i] = a.t2[i] = 0.0;
+        std::fill(a.ft + 6 * q, a.ft + 6 * q + 6, 0.0); // the scalar loop's fi, ti start at zero
         for (unsigned nw = near_walls[q]; nw != 0; nw &= nw - 1) { // increasing wall order
             const int wall = std::countr_zero(nw);
             double delta = 0;
@@ -693,6 +694,7 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in,
             const Vec3 wi{a.w0[i], a.w1[i], a.w2[i]};
             const Vec3 v = vi + cross(wi, ri * nrm);
             c.i[cnt] = static_cast<std::uint32_t>(i);
+            c.q[cnt] = static_cast<std::uint32_t>(q);
             c.wall[cnt] = static_cast<std::uint8_t>(wall);
             c.delta[cnt] = delta;
             c.d[cnt] = a.dia[i];

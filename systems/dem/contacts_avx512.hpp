@@ -89,7 +89,7 @@ struct WallArrays {
     const double *dia, *mass;
     double* spring[18]; // WallSpring: x y z of wall w in columns 3 w .. 3 w + 2
     std::uint8_t* mask; // WallContactMask
-    double *f0, *f1, *f2, *t0, *t1, *t2;
+    double* ft; // per near-wall entry q: the wall force (ft[6q..6q+2]) and torque (6q+3..6q+5)
     double lo[3], hi[3]; // the domain's walls
     bool present[6], frictionless[6];
 };

@@ -17,12 +17,16 @@
 //      accumulators when j is in this block or the next; a pair whose partner lies further on
 //      stores F_e and c_e in slot rev_pos[e] of a buffer grouped by partner instead;
 //   2. over partners j (parallel): add the reactions of j's crossing slots (in increasing e: the
-//      transpose of the crossing entries), and scale the torque by r_j.
+//      transpose of the crossing entries), and scale the torque by r_j; then add the wall force
+//      and torque of the near-wall rows (WallLoop::add_to). So ContactForce / ContactTorque hold
+//      every contact of a particle, and the kicks read one column for them (wall_contacts.hpp).
+//      The kick's sum 0 + (F_c + F_w) has the bits of its former (0 + F_c) + F_w: both are
+//      F_c + F_w, or +0.0 where that is a zero of either sign.
 // So every accumulator is summed in one fixed order: for a particle of an odd block, the
 // reactions from the even block before it, then from the earlier rows of its own block, then
 // its own pairs, then the crossing slots; for a particle of an even block, the reactions from
 // the earlier rows of its block, its own pairs, the reactions from the odd block before it,
-// then the crossing slots. (The AVX-512 loop keeps these sums in one 64-byte line per particle,
+// then the crossing slots; then, for both, its wall contacts (summed apart, in wall order). (The AVX-512 loop keeps these sums in one 64-byte line per particle,
 // F then n x F_t, and pass 2 copies them into the force and torque columns: the same sums.) After
 // the spatial sort a block is a run of bin layers and nearly every pair lies within it or the next
 // (reactions straight into the partner, not a slot for every pair: 0.82 of the contact time on the
@@ -73,9 +77,7 @@ public:
                           ParticleContactStats,
                           WallSpring,
                           WallContactMask,
-                          WallContactStats,
-                          particle::WallForce,
-                          particle::WallTorque>;
+                          WallContactStats>;
     using overwrites = Overwrites<particle::ContactForce, particle::ContactTorque>;
 
     explicit ParticleContacts(const MaterialTable& t) : count_(t.count), walls_(t) {
@@ -298,9 +300,13 @@ public:
                 tp[1][j] = rj * cj.y;
                 tp[2][j] = rj * cj.z;
             }
+            // The wall contacts into the same columns, once the pair sums are complete: only
+            // near-wall rows can have a wall force (the others hold zeros since the list build).
+            const auto [q_begin, q_end] = walls_.rows(b, end);
+            walls_.add_to(q_begin, q_end, fp, tp);
         };
         // The wall contacts of a block's near-wall rows run right after its pairs
-        // (wall_contacts.hpp): they write only the wall columns, so the order of blocks does not
+        // (wall_contacts.hpp): they write only their own buffer, so the order of blocks does not
         // matter to them.
         walls_.prepare(v);
 

@@ -11,7 +11,11 @@
 // and checkpoints carry it); it is zeroed when the particle leaves the wall.
 // A wall marked Walls::frictionless uses the particle's wall law with mu_f = 0.
 // Only the particles of NeighborList::near_wall are visited (those that can reach a wall before
-// the next list build); the others hold a zero wall force and torque, set once per list build.
+// the next list build). Their wall force and torque go into a buffer by near-wall entry, which
+// the contact pass adds into the contact columns (add_to) once the pair sums are complete: the
+// integrator reads one force column for every contact. (Wall columns per particle, read by the
+// kicks, cost 48 of the kick-drift's ~256 bytes per particle, and the loop here wrote them at
+// scattered rows: with a fifth of the B bed's particles near a wall, nearly every cache line.)
 // With the linear spring-dashpot and one material the loop runs in AVX-512 where the CPU has it
 // (contacts_avx512.hpp), with the same bits.
 #include "components/dem_fields.hpp"
@@ -45,34 +49,22 @@ public:
             avx512_ = laws_.size() == 1 && simd::contact_kernel() == simd::Kernel::avx512;
     }
 
-    // Takes this step's columns from the contact system's view (which declares them); on a new
-    // list build or a reorder zeroes the wall force and torque of every particle, since those
-    // that left the near-wall list are not visited again.
+    // Takes this step's columns from the contact system's view (which declares them), and sizes
+    // the wall force buffer for this list's near-wall particles.
     template <class V>
     void prepare(V& v) {
         auto x = v.template get<particle::Position>();
         auto u = v.template get<particle::Velocity>();
         auto w = v.template get<particle::AngularVelocity>();
         auto spr = v.template get<WallSpring>();
-        auto f = v.template get<particle::WallForce>();
-        auto t = v.template get<particle::WallTorque>();
         const auto& dom = v.template get<Domain>();
         const auto& walls = v.template get<Walls>();
         const auto& nl = v.template get<NeighborList>();
-        if (nl.generation != generation_ || f.size() != size_) {
-            // A new list (or a reorder): particles that left the near-wall list keep no force.
-            for (int k = 0; k < 3; ++k) {
-                std::fill(f.comp(k), f.comp(k) + f.size(), 0.0);
-                std::fill(t.comp(k), t.comp(k) + t.size(), 0.0);
-            }
-            generation_ = nl.generation;
-            size_ = f.size();
-        }
+        ft_.resize(6 * nl.near_wall.size());
         a_ = {x.comp(0), x.comp(1), x.comp(2), u.comp(0), u.comp(1), u.comp(2),
               w.comp(0), w.comp(1), w.comp(2), v.template get<particle::Diameter>().comp(0),
               v.template get<particle::Mass>().comp(0), {},
-              v.template get<WallContactMask>().comp(0), f.comp(0), f.comp(1), f.comp(2),
-              t.comp(0), t.comp(1), t.comp(2), {}, {}, {}, {}};
+              v.template get<WallContactMask>().comp(0), ft_.data(), {}, {}, {}, {}};
         for (int k = 0; k < 18; ++k)
             a_.spring[k] = spr.comp(k);
         for (int k = 0; k < 3; ++k) {
@@ -99,7 +91,7 @@ public:
     }
 
     // The wall contacts of near_wall[q_begin, q_end): their springs, the wall force and torque of
-    // each (written, not added), and the statistics added to acc.
+    // each (written into the buffer, by near-wall entry), and the statistics added to acc.
     ContactStats run(double dt, std::size_t q_begin, std::size_t q_end, ContactStats acc) {
         const simd::WallArrays& a = a_;
         const std::uint32_t* const near = near_;
@@ -140,14 +132,30 @@ public:
                 acc.sliding += res.sliding ? 1 : 0;
             }
             a.mask[i] = bits;
-            a.f0[i] = fi.x;
-            a.f1[i] = fi.y;
-            a.f2[i] = fi.z;
-            a.t0[i] = ti.x;
-            a.t1[i] = ti.y;
-            a.t2[i] = ti.z;
+            double* const out = a.ft + 6 * q;
+            out[0] = fi.x;
+            out[1] = fi.y;
+            out[2] = fi.z;
+            out[3] = ti.x;
+            out[4] = ti.y;
+            out[5] = ti.z;
         }
         return acc;
+    }
+
+    // The wall force and torque of near_wall[q_begin, q_end) (this step's run) added into f and
+    // t (the contact columns, already holding the particle pairs' sums): F_c + F_w per component.
+    void add_to(std::size_t q_begin, std::size_t q_end, double* const f[3], double* const t[3]) const {
+        const double* in = ft_.data() + 6 * q_begin;
+        for (std::size_t q = q_begin; q != q_end; ++q, in += 6) {
+            const std::size_t i = near_[q];
+            f[0][i] += in[0];
+            f[1][i] += in[1];
+            f[2][i] += in[2];
+            t[0][i] += in[3];
+            t[1][i] += in[4];
+            t[2][i] += in[5];
+        }
     }
 
 private:
@@ -159,8 +167,7 @@ private:
     const std::uint32_t* near_ = nullptr;
     const std::uint32_t* near_end_ = nullptr;
     const std::uint8_t* near_walls_ = nullptr;
-    std::uint64_t generation_ = ~std::uint64_t{0}; // list build the zeroed columns belong to
-    std::size_t size_ = 0;
+    std::vector<double> ft_; // per near_wall entry: this step's wall force (3), torque (3)
 };
 
 } // namespace fb::dem

@@ -44,8 +44,8 @@ struct Rig {
         dem::install(w, s);
         w.particles().resize(n);
         sch = std::make_unique<Schedule>(w);
-        using F = ForceSum<ContactForce, WallForce>;
-        using T = TorqueSum<ContactTorque, WallTorque>;
+        using F = ForceSum<ContactForce>;
+        using T = TorqueSum<ContactTorque>;
         using Law = contact::LinearSpringDashpot;
         const auto& mt = w.get<dem::MaterialTable>();
         dem::add_dem_step<Law, F, T>(*sch, mt);

@@ -290,6 +290,40 @@ TEST_CASE("the law turns the spring into the tangent plane and keeps its length"
     }
 }
 
+// The brute-force O(N^2) pair sum of the rig's first step, from zero springs: every touching
+// pair's force and torque added into f and t (the convention of particle_contacts.hpp). Returns
+// the number of touching pairs.
+std::int64_t add_pair_contacts(Rig& r, const FirstStep& seen, double dt, std::vector<dem::Vec3>& f,
+                               std::vector<dem::Vec3>& t) {
+    const contact::LinearSpringDashpot law(geldart_b_material());
+    auto dia = r.w.span<particle::Diameter>();
+    auto mass = r.w.span<particle::Mass>();
+    const std::size_t n = f.size();
+    std::int64_t touching = 0;
+    for (std::size_t a = 0; a < n; ++a)
+        for (std::size_t b = a + 1; b < n; ++b) {
+            const auto xa = r.x(a), xb = r.x(b);
+            const dem::Vec3 dx{xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
+            const double ra = 0.5 * dia[a], rb = 0.5 * dia[b], dist = std::sqrt(dot(dx, dx));
+            if (dist >= ra + rb)
+                continue;
+            ++touching;
+            const dem::Vec3 nrm = (1 / dist) * dx;
+            const dem::Vec3 va = seen.v[a], vb = seen.v[b], wa = seen.w[a], wb = seen.w[b];
+            dem::Vec3 s{};
+            const auto res = law.evaluate(
+                {ra + rb - dist, nrm, (va - vb) + cross(ra * wa + rb * wb, nrm),
+                 1 / (1 / mass[a] + 1 / mass[b])},
+                s, dt);
+            const dem::Vec3 c = cross(nrm, res.tangential);
+            f[a] += res.force;
+            f[b] -= res.force;
+            t[a] += ra * c;
+            t[b] += rb * c;
+        }
+    return touching;
+}
+
 // Why: the contact loop adds a pair's reaction straight into the partner when the partner is in
 // the owner's contact block or the next one (the even blocks run before the odd ones), and
 // through the slot buffer when it lies further on; a reaction lost or counted twice on any path
@@ -319,32 +353,8 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     REQUIRE(own > 1000);
     REQUIRE(next > 1000);
     REQUIRE(nl.rev_offset.back() > 1000); // pairs past the next block: through the slots
-    const contact::LinearSpringDashpot law(geldart_b_material());
-    auto dia = r.w.span<particle::Diameter>();
-    auto mass = r.w.span<particle::Mass>();
     std::vector<dem::Vec3> f(n), t(n);
-    std::int64_t touching = 0;
-    for (std::size_t a = 0; a < n; ++a)
-        for (std::size_t b = a + 1; b < n; ++b) {
-            const auto xa = r.x(a), xb = r.x(b);
-            const dem::Vec3 dx{xb[0] - xa[0], xb[1] - xa[1], xb[2] - xa[2]};
-            const double ra = 0.5 * dia[a], rb = 0.5 * dia[b], dist = std::sqrt(dot(dx, dx));
-            if (dist >= ra + rb)
-                continue;
-            ++touching;
-            const dem::Vec3 nrm = (1 / dist) * dx;
-            const dem::Vec3 va = seen.v[a], vb = seen.v[b], wa = seen.w[a], wb = seen.w[b];
-            dem::Vec3 s{};
-            const auto res = law.evaluate(
-                {ra + rb - dist, nrm, (va - vb) + cross(ra * wa + rb * wb, nrm),
-                 1 / (1 / mass[a] + 1 / mass[b])},
-                s, dt);
-            const dem::Vec3 c = cross(nrm, res.tangential);
-            f[a] += res.force;
-            f[b] -= res.force;
-            t[a] += ra * c;
-            t[b] += rb * c;
-        }
+    const std::int64_t touching = add_pair_contacts(r, seen, dt, f, t);
     CHECK(touching == r.pp_contacts());
     CHECK(touching > std::int64_t(n)); // a dense bed: ~1.6 contacts per particle
     const auto [f_max, df] = largest(f, r.w.span<particle::ContactForce>());
@@ -360,8 +370,10 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
 
 // Why: the wall contacts run inside the contact pass, block by block, each block over its share
 // of the near-wall list (WallLoop::rows); a wrong cut would skip or repeat a block's wall
-// contacts. A shuffled lattice pressed against all six walls puts wall contacts in every block;
-// the wall force and torque of every particle must equal a direct evaluation of each wall.
+// contacts, and the contact pass adds each block's wall contacts into the contact columns after
+// the pairs (WallLoop::add_to). A shuffled lattice pressed against all six walls puts wall
+// contacts in every block; the contact force and torque of every particle must equal a direct
+// evaluation of each wall plus the brute-force pair sum.
 TEST_CASE("wall contacts over several contact blocks equal a direct evaluation per wall") {
     const std::size_t nx = 18, ny = 18, nz = 16, n = nx * ny * nz; // 5184: blocks of 2048
     const double d = 5e-4, pitch = 0.9985 * d, dt = 1e-6, press = 2e-6;
@@ -401,12 +413,25 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
     CHECK(touching == r.wall_contacts());
     for (const auto c : per_block)
         CHECK(c > 200); // every block has wall contacts of its own
-    const auto [f_max, df] = largest(f, r.w.span<particle::WallForce>());
-    const auto [t_max, dtq] = largest(t, r.w.span<particle::WallTorque>());
+    // The contact columns, which the kicks integrate, hold every contact: the walls' above and
+    // the particle pairs' (the lattice's neighbours overlap too), each once. The wall part
+    // alone is as large as the whole (a particle pressed against a wall by its neighbours), so
+    // a wall contact lost, repeated or misplaced would show far above the bound.
+    double wall_max = 0;
+    for (const auto& q : f)
+        wall_max = std::max(wall_max, std::sqrt(dot(q, q)));
+    const std::int64_t pairs = add_pair_contacts(r, seen, dt, f, t);
+    CHECK(pairs == r.pp_contacts());
+    CHECK(pairs > std::int64_t(n));
+    const auto [f_max, df] = largest(f, r.w.span<particle::ContactForce>());
+    const auto [t_max, dtq] = largest(t, r.w.span<particle::ContactTorque>());
     MESSAGE("wall contacts " << touching << " (blocks: " << per_block[0] << ", " << per_block[1]
-                             << ", " << per_block[2] << "); largest difference: force "
+                             << ", " << per_block[2] << "), pair contacts " << pairs
+                             << "; largest wall force " << wall_max / f_max
+                             << " of the largest contact force; largest difference: force "
                              << df / f_max << ", torque " << dtq / t_max << " of the largest");
     CHECK(t_max > 0);
+    CHECK(wall_max > 0.1 * f_max);
     CHECK(df <= 1e-12 * f_max);
     CHECK(dtq <= 1e-12 * t_max);
 }

@@ -6,7 +6,9 @@
 
 #include <doctest/doctest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -193,4 +195,91 @@ TEST_CASE("a resource written in another layout is refused by name, not misread"
     read_checkpoint("test_ckpt_layout.ckpt", in);
     CHECK(in.get<LayoutProbe>().v[1] == 2.0);
     fs::remove("test_ckpt_layout.ckpt");
+}
+
+namespace {
+// The wall columns of checkpoint format 1, which this build no longer has.
+struct V1WallForce : FieldOf<double, 3, EntityKind::particle> {
+    static constexpr std::string_view name = "wall_force";
+};
+struct V1WallTorque : FieldOf<double, 3, EntityKind::particle> {
+    static constexpr std::string_view name = "wall_torque";
+};
+} // namespace
+
+// Why: from format version 2 the contact columns hold the wall contacts too (the DEM contact
+// pass adds them in), and the wall columns are gone. A run checkpointed by an older build must
+// go on as that build would: its version-1 file is read with the wall columns added into the
+// contact columns, contact + wall per component (a zero of either sign included).
+TEST_CASE("a version-1 checkpoint is read with its wall columns added into the contact columns") {
+    using namespace fb::particle;
+    const std::vector<double> fc = {1.5, -0.0, 0.0, -2.25, 1e-300, 3.0};
+    const std::vector<double> fw = {0.25, -0.0, -0.0, 2.25, 0.0, -1e-17};
+    World out; // as a version-1 build had it
+    out.add_fields<ContactForce, ContactTorque, V1WallForce, V1WallTorque, Mass>();
+    out.particles().resize(fc.size());
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < fc.size(); ++i) {
+            out.particles().column<ContactForce>().comp(k)[i] = fc[i] * (k + 1);
+            out.particles().column<V1WallForce>().comp(k)[i] = fw[i] * (k + 1);
+            out.particles().column<ContactTorque>().comp(k)[i] = -fc[i];
+            out.particles().column<V1WallTorque>().comp(k)[i] = fw[i];
+            out.particles().column<Mass>().comp(0)[i] = 7.0 + double(i);
+        }
+    const std::string path = "test_ckpt_v1.ckpt";
+    CheckpointHeader h;
+    h.scenario = "v1";
+    write_checkpoint(path, out, h);
+    auto b = slurp(path);
+    auto as_version = [&](std::uint32_t v) { // the version field, and the checksum again
+        std::memcpy(b.data() + 8, &v, 4);
+        const std::size_t body = b.size() - 4 - 8;
+        std::uint64_t hash = 1469598103934665603ull; // FNV-1a, as checkpoint.cpp
+        for (std::size_t i = 0; i < body; ++i) {
+            hash ^= static_cast<unsigned char>(b[i]);
+            hash *= 1099511628211ull;
+        }
+        std::memcpy(b.data() + body, &hash, 8);
+        dump(path, b);
+    };
+    as_version(1);
+    auto fresh = [] {
+        auto w = std::make_unique<World>();
+        w->add_fields<ContactForce, ContactTorque, Mass>();
+        return w;
+    };
+    auto in = fresh();
+    CHECK(read_checkpoint(path, *in).version == 1);
+    auto bits = [](double q) { return std::bit_cast<std::uint64_t>(q); };
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < fc.size(); ++i) {
+            CAPTURE(k);
+            CAPTURE(i);
+            const double f = fc[i] * (k + 1), w = fw[i] * (k + 1);
+            CHECK(bits(in->particles().column<ContactForce>().comp(k)[i]) == bits(f + w));
+            CHECK(bits(in->particles().column<ContactTorque>().comp(k)[i]) == bits(-fc[i] + fw[i]));
+            CHECK(in->particles().column<Mass>().comp(0)[i] == 7.0 + double(i));
+        }
+    // -0.0 + -0.0 stays -0.0: the plain sum, as the contact pass forms it.
+    CHECK(std::signbit(in->particles().column<ContactForce>().comp(0)[1]));
+    // In a version-2 file the wall columns are foreign fields: refused by name, not dropped.
+    as_version(2);
+    auto in2 = fresh();
+    try {
+        read_checkpoint(path, *in2);
+        FAIL("a version-2 file with a field this build lacks was accepted");
+    } catch (const CheckpointError& e) {
+        CHECK(std::string(e.what()).find("field 'wall_force'") != std::string::npos);
+    }
+    // A version-1 file that lacks one of this build's fields is refused too.
+    as_version(1);
+    auto in3 = fresh();
+    in3->add_fields<InvMass>();
+    try {
+        read_checkpoint(path, *in3);
+        FAIL("a checkpoint without one of the scenario's fields was accepted");
+    } catch (const CheckpointError& e) {
+        CHECK(std::string(e.what()).find("has 3 of this scenario's 4 fields") != std::string::npos);
+    }
+    fs::remove(path);
 }
