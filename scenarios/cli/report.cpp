@@ -259,6 +259,65 @@ std::vector<std::string> tracer_species(const std::string& series_csv) {
     return out;
 }
 
+Fluidization fluidization(const std::string& series_csv, double t0, double check, int max_windows) {
+    Fluidization f;
+    f.t0 = t0;
+    f.check = check;
+    const Series s = read_series(series_csv);
+    const int ct = s.col("time"), cp = s.col("pressure_drop"), cw = s.col("bed_weight_per_area"),
+              ch = s.col("bed_height");
+    if (ct < 0 || cp < 0 || cw < 0 || ch < 0 || s.rows.size() < 2 || !(t0 > 0) || !(check > 0))
+        return f;
+    // Half the sample spacing: a time within it of a sample is that sample's.
+    const double tol = 0.5 * (s.rows[1][ct] - s.rows[0][ct]);
+    auto nearest = [&](double t) {
+        std::size_t best = 0;
+        for (std::size_t i = 1; i < s.rows.size(); ++i)
+            if (std::abs(s.rows[i][ct] - t) < std::abs(s.rows[best][ct] - t))
+                best = i;
+        return best;
+    };
+    f.t_first = s.rows.front()[ct];
+    const std::size_t i0 = nearest(t0);
+    if (std::abs(s.rows[i0][ct] - t0) > tol)
+        return f; // the series does not reach t0
+    f.found = true;
+    f.dp = s.rows[i0][cp];
+    f.weight_per_area = s.rows[i0][cw];
+    f.height = s.rows[i0][ch];
+    for (int k = 0; k < max_windows; ++k) {
+        const double b = t0 - k * check;
+        double a = b - check;
+        if (a < f.t_first - tol)
+            break;
+        if (std::abs(a) < tol)
+            a = 0; // t0 - k check rounds to -1e-17 and the like
+        const auto& ra = s.rows[nearest(a)];
+        const auto& rb = s.rows[nearest(b)];
+        // A relative change of dp is no measure before the gas carries the bed (dp = 0 at the
+        // start of a run from the settled bed).
+        const double dp_change =
+            ra[cp] >= 0.5 * ra[cw] ? (rb[cp] - ra[cp]) / ra[cp] : std::numeric_limits<double>::quiet_NaN();
+        FluidizationWindow w{a, b, rb[cp] / rb[cw], rb[ch], dp_change, (rb[ch] - ra[ch]) / ra[ch], 0, 0};
+        double sum = 0, sq = 0;
+        int n = 0;
+        for (const auto& r : s.rows)
+            if (r[ct] > a + tol && r[ct] <= b + tol) {
+                const double q = r[cp] / r[cw];
+                sum += q;
+                sq += q * q;
+                ++n;
+            }
+        if (n > 0) {
+            w.dp_ratio_mean = sum / n;
+            w.dp_ratio_std = std::sqrt(std::max(0.0, sq / n - w.dp_ratio_mean * w.dp_ratio_mean));
+        }
+        f.windows.push_back(w);
+    }
+    std::reverse(f.windows.begin(), f.windows.end());
+    return f;
+}
+
 ReportResult write_report(const std::string& run_dir, int track) {
     const fs::path dir = run_dir;
     if (!fs::exists(dir / "bubbles.csv") || !fs::exists(dir / "bubble_steps.csv"))
@@ -353,10 +412,58 @@ ReportResult write_report(const std::string& run_dir, int track) {
         }
     };
 
+    const fs::path series = dir / "series.csv";
+    // The fluidized state the injection started from (the criterion: dp and bed height
+    // steady; the log states the last window's change at t0).
+    auto param = [&](const std::string& key) {
+        for (const auto& r : prow)
+            if (r[0] == key)
+                return std::strtod(r[1].c_str(), nullptr);
+        return nan;
+    };
+    const double t0 = param("fluidize.time"), check = param("fluidize.check_time");
+    if (std::isfinite(t0) && std::isfinite(check) && fs::exists(series)) {
+        const Fluidization fl = fluidization(series.string(), t0, check);
+        if (fl.found) {
+            doc.push_back({Block::heading, "## Fluidized bed before the injection", "", {}});
+            std::string text = "At t0 = " + fmt(t0) + " s: dp " + fmt(fl.dp, "%.2f") + " Pa (W/A " +
+                               fmt(fl.weight_per_area, "%.2f") + " Pa, dp / (W/A) " +
+                               fmt(fl.dp / fl.weight_per_area, "%.4f") + "), bed height " +
+                               fmt(1e3 * fl.height, "%.3f") + " mm.";
+            if (fl.windows.empty()) {
+                text += " This run's series starts at t = " + fmt(fl.t_first) +
+                        " s, after t0 - fluidize.check_time: its bed was fluidized by the run "
+                        "that made the checkpoint it started from (the cached fluidized bed or "
+                        "a restart), whose log and report give the steadiness.";
+                doc.push_back({Block::para, text, "", {}});
+            } else {
+                const auto& last = fl.windows.back();
+                text += " Over the last " + fmt(check) + " s: dp " +
+                        fmt(100 * last.dp_change, "%+.2f") + " %, bed height " +
+                        fmt(100 * last.height_change, "%+.2f") +
+                        " % (series.csv, the samples nearest each window's ends; the mean and "
+                        "standard deviation of dp / (W/A) over the window's samples).";
+                doc.push_back({Block::para, text, "", {}});
+                std::vector<std::vector<std::string>> t{
+                    {"window [s]", "dp / (W/A) at its end", "change of dp", "mean dp / (W/A)",
+                     "std dp / (W/A)", "bed height at its end [mm]", "change of height"}};
+                for (const auto& w : fl.windows)
+                    t.push_back({fmt(w.t_begin, "%.4g") + " - " + fmt(w.t_end, "%.4g"),
+                                 fmt(w.dp_ratio_end, "%.4f"),
+                                 std::isfinite(w.dp_change)
+                                     ? fmt(100 * w.dp_change, "%+.2f") + " %"
+                                     : "n/a (dp at its start below W/A / 2)",
+                                 fmt(w.dp_ratio_mean, "%.4f"), fmt(w.dp_ratio_std, "%.1e"),
+                                 fmt(1e3 * w.height_end, "%.3f"),
+                                 fmt(100 * w.height_change, "%+.2f") + " %"});
+                doc.push_back({Block::table, "", "", t});
+            }
+        }
+    }
+
     // Tracer budget of the whole domain from the run's probes (SPEC.md §4: injected, in the
     // bed, left through the outlet; they must add up).
     doc.push_back({Block::heading, "## Tracer budget", "", {}});
-    const fs::path series = dir / "series.csv";
     const auto species = fs::exists(series) ? tracer_species(series.string())
                                             : std::vector<std::string>{};
     if (species.empty()) {

@@ -38,6 +38,29 @@ struct TracerBudgetRow {
 // Species with a <species>_injected column, in column order.
 [[nodiscard]] std::vector<std::string> tracer_species(const std::string& series_csv);
 
+// The fluidized bed before the injection at t0 (the bubble scenes' fluidize.time), from
+// series.csv (time [s], pressure_drop [Pa], bed_weight_per_area [Pa], bed_height [m]): windows
+// of length `check` (fluidize.check_time) ending at t0, t0 - check, ..., the last `max_windows`
+// that the series covers, in time order. A change is (end - begin) / begin of the samples
+// nearest the window's ends, as the run's log states it at t0 for the last window. A run
+// started at or after t0 - check (from the cached fluidized bed, or a restart) has none: its
+// fluidization is in the run that made its checkpoint.
+struct FluidizationWindow {
+    double t_begin, t_end;                 // [s]
+    double dp_ratio_end, height_end;       // dp / (W/A) [-], bed height [m], at t_end
+    double dp_change, height_change;       // over the window [-]; dp: NaN where dp at its
+                                           // start is below W/A / 2 (the gas not yet carrying)
+    double dp_ratio_mean, dp_ratio_std;    // of the samples in (t_begin, t_end] [-]
+};
+struct Fluidization {
+    bool found = false; // the series has the columns and a sample at t0
+    double t_first = 0, t0 = 0, check = 0;            // [s]
+    double dp = 0, weight_per_area = 0, height = 0;   // at t0: [Pa], [Pa], [m]
+    std::vector<FluidizationWindow> windows;
+};
+[[nodiscard]] Fluidization fluidization(const std::string& series_csv, double t0, double check,
+                                        int max_windows = 12);
+
 // Throws ConfigError when the directory has no bubble analysis. track > 0 reports that bubble
 // track instead of the main one (bubbles::main_track), into report-track<N>.md/.html and
 // kbe-track<N>.csv (its plots named ..._track<N>), so the run's own report is kept: for comparing

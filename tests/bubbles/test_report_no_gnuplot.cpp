@@ -9,6 +9,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -101,4 +102,76 @@ TEST_CASE("tracer budget: initial + injected = inside + out, from series.csv") {
     CHECK(md.find("| injected through the inlets | 5.000000e-09 | 1.136118e-07 |") != std::string::npos);
     CHECK(md.find("| balance: initial + injected - inside - out | 1.000000e-10 |") != std::string::npos);
     CHECK(md.find("| balance / (initial + injected) | 1.667e-02 |  |") != std::string::npos);
+}
+
+namespace {
+// A bed settling into its fluidized state: dp rises from 0 at t = 0 to W/A (1 + 0.05 e^(-t/tau))
+// and the bed height grows as H0 + dH (1 - e^(-t/theta)), sampled every 1 ms to t = 0.1 s.
+constexpr double W = 150, tau = 0.01, H0 = 0.017, dH = 5e-4, theta = 0.02;
+double dp_at(double t) { return t == 0 ? 0.0 : W * (1 + 0.05 * std::exp(-t / tau)); }
+double h_at(double t) { return H0 + dH * (1 - std::exp(-t / theta)); }
+
+void write_fluidizing_series(const fs::path& file, int first_sample) {
+    std::ofstream o(file);
+    o.precision(17);
+    o << "step,time [s],pressure_drop [Pa],bed_weight_per_area [Pa],bed_height [m]\n";
+    for (int n = first_sample; n <= 100; ++n) {
+        const double t = n * 1e-3;
+        o << 100 * n << ',' << t << ',' << dp_at(t) << ',' << W << ',' << h_at(t) << '\n';
+    }
+}
+} // namespace
+
+TEST_CASE("fluidized bed before the injection: windows of fluidize.check_time ending at t0") {
+    // Why: the issue asks that the fluidized state be shown steady by pressure drop and bed
+    // height; the report's table must be the series' values at the windows' ends, as the
+    // analytic series above gives them.
+    const fs::path dir = make_run("fb_test_report_fluidized");
+    write_fluidizing_series(dir / "series.csv", 0);
+    const double t0 = 0.08, check = 0.02;
+    const auto f = cli::fluidization((dir / "series.csv").string(), t0, check);
+    REQUIRE(f.found);
+    CHECK(f.dp == doctest::Approx(dp_at(t0)).epsilon(1e-14));
+    CHECK(f.height == doctest::Approx(h_at(t0)).epsilon(1e-14));
+    REQUIRE(f.windows.size() == 4); // 0-0.02, ..., 0.06-0.08
+    CHECK(f.windows.front().t_begin == 0.0);
+    CHECK_FALSE(std::isfinite(f.windows.front().dp_change)); // dp = 0 at its start
+    const auto& w = f.windows.back();
+    CHECK(w.t_begin == doctest::Approx(0.06).epsilon(1e-12));
+    CHECK(w.t_end == doctest::Approx(0.08).epsilon(1e-12));
+    CHECK(w.dp_change == doctest::Approx((dp_at(0.08) - dp_at(0.06)) / dp_at(0.06)).epsilon(1e-12));
+    CHECK(w.height_change == doctest::Approx((h_at(0.08) - h_at(0.06)) / h_at(0.06)).epsilon(1e-12));
+    // Mean and standard deviation of dp / (W/A) over the 20 samples 0.061 ... 0.080.
+    double m = 0, q = 0;
+    for (int n = 61; n <= 80; ++n) {
+        m += dp_at(n * 1e-3) / W / 20;
+        q += std::pow(dp_at(n * 1e-3) / W, 2) / 20;
+    }
+    CHECK(w.dp_ratio_mean == doctest::Approx(m).epsilon(1e-12));
+    CHECK(w.dp_ratio_std == doctest::Approx(std::sqrt(q - m * m)).epsilon(1e-6));
+    // The last two windows only, when asked for two.
+    const auto two = cli::fluidization((dir / "series.csv").string(), t0, check, 2);
+    REQUIRE(two.windows.size() == 2);
+    CHECK(two.windows.front().t_begin == doctest::Approx(0.04).epsilon(1e-12));
+
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\n\"fluidize.time\" = 0.08  # [s]\n"
+                                          "\"fluidize.check_time\" = 0.02  # [s]\n";
+    const std::string md = slurp(cli::write_report(dir.string()).markdown);
+    CHECK(md.find("## Fluidized bed before the injection") != std::string::npos);
+    // Last window: dp / (W/A) 1 + 0.05 e^-6 -> 1 + 0.05 e^-8 (-0.01 %), height +0.09 %.
+    char row[160];
+    std::snprintf(row, sizeof row, "| 0.06 - 0.08 | %.4f | %+.2f %% |", dp_at(0.08) / W,
+                  100 * w.dp_change);
+    CHECK(md.find(row) != std::string::npos);
+    std::snprintf(row, sizeof row, "| %.3f | %+.2f %% |", 1e3 * h_at(0.08), 100 * w.height_change);
+    CHECK(md.find(row) != std::string::npos);
+    CHECK(md.find("n/a (dp at its start below W/A / 2)") != std::string::npos);
+
+    // A run whose series starts at t0 (from the cached fluidized bed): the state at t0, no windows.
+    write_fluidizing_series(dir / "series.csv", 80);
+    const auto late = cli::fluidization((dir / "series.csv").string(), t0, check);
+    CHECK(late.found);
+    CHECK(late.windows.empty());
+    CHECK(slurp(cli::write_report(dir.string()).markdown).find("was fluidized by the run that made") !=
+          std::string::npos);
 }
