@@ -188,15 +188,18 @@ void cache_fluidized_bed(Simulation& sim, const CaseDefaults& c, const ParamSet&
 }
 
 // The nozzle schedule is in the checkpoint (the boundary state is), so a restart's --set of
-// inject.velocity or inject.duration would otherwise be written to params.toml and ignored by the
-// run. From a checkpoint at or before t0 the cases are the same up to there, so the schedule of
-// the restart's parameters replaces the checkpoint's (as a run from the cached fluidized bed
-// does); past t0 the run has already injected, so a different schedule is refused.
+// inject.velocity, inject.duration or fluidize.time would otherwise be written to params.toml and
+// ignored by the run. From a checkpoint at or before t0 that has injected nothing yet the cases
+// are the same up to there, so the schedule of the restart's parameters replaces the
+// checkpoint's (as a run from the cached fluidized bed does); past t0, or once the checkpoint's
+// own injection has begun (a later fluidize.time would inject a second time), a different
+// schedule is refused.
 void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double t0, double dt) {
     auto built = std::make_shared<std::string>();
     // The parameters the inlet patches are built from (besides the grid, which a checkpoint of
     // another grid could not be loaded into).
-    const std::string values = "inject.velocity = " + p.str("inject.velocity") +
+    const std::string values = "fluidize.time = " + p.str("fluidize.time") +
+                               ", inject.velocity = " + p.str("inject.velocity") +
                                ", inject.duration = " + p.str("inject.duration") +
                                ", gas.background_velocity = " + p.str("gas.background_velocity") +
                                ", nozzle.nx = " + p.str("nozzle.nx") +
@@ -213,7 +216,11 @@ void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double
              bc.save(os);
              if (os.str() == *built)
                  return;
-             if (s.time() <= t0 + 0.5 * dt) {
+             double injected = 0; // tracer that has come in through the inlets [kg]
+             if (s.world().has<species::TracerBudget>())
+                 for (double m : s.world().get<species::TracerBudget>().injected)
+                     injected += m;
+             if (s.time() <= t0 + 0.5 * dt && injected == 0) {
                  std::istringstream is(*built);
                  bc.load(is);
                  spdlog::info("restart at t = {:.4f} s, not past t0 = {} s: the nozzle schedule of "
@@ -221,14 +228,18 @@ void carry_nozzle_schedule_on_restart(Simulation& sim, const ParamSet& p, double
                               s.time(), t0, values);
                  return;
              }
-             throw ConfigError("inject.velocity, inject.duration, gas.background_velocity, "
-                               "nozzle.nx, nozzle.ny",
+             const std::string why =
+                 injected > 0 ? fmt::format("it is at t = {} s and has already injected {:.6e} kg "
+                                            "of tracer",
+                                            s.time(), injected)
+                              : fmt::format("it is at t = {} s, past t0 = {} s", s.time(), t0);
+             throw ConfigError("fluidize.time, inject.velocity, inject.duration, "
+                               "gas.background_velocity, nozzle.nx, nozzle.ny",
                                values,
-                               "the checkpoint's values: it is at t = " + std::to_string(s.time()) +
-                                   " s, past t0 = " + std::to_string(t0) +
-                                   " s, so its inlet schedules are kept. Another injection starts "
-                                   "from a checkpoint at or before t0, or as a new run (which "
-                                   "loads the cached fluidized bed)");
+                               "the checkpoint's values: " + why +
+                                   ", so its inlet schedules are kept. Another injection starts "
+                                   "from a checkpoint at or before t0 that has injected nothing, "
+                                   "or as a new run (which loads the cached fluidized bed)");
          }});
 }
 

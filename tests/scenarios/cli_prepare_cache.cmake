@@ -59,6 +59,14 @@ execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/third/checkp
 if(rc EQUAL 0 OR NOT "${log}${log_out}" MATCHES "inject.velocity")
   message(FATAL_ERROR "a restart past t0 with another inject.velocity was not refused (rc ${rc}):\n${log}${log_out}")
 endif()
+# A later fluidize.time from a checkpoint that has already injected (t = 0.029 s, t0 was 0.01 s)
+# would be "before t0" by the new value, and inject a second time: refused, with the tracer named.
+execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/third/checkpoints/latest.ckpt
+                        --set fluidize.time=0.05 --out ${dir}/late2
+                RESULT_VARIABLE rc ERROR_VARIABLE log OUTPUT_VARIABLE log_out)
+if(rc EQUAL 0 OR NOT "${log}${log_out}" MATCHES "fluidize.time" OR NOT "${log}${log_out}" MATCHES "already injected")
+  message(FATAL_ERROR "a restart with a later fluidize.time from a checkpoint that had injected was not refused (rc ${rc}):\n${log}${log_out}")
+endif()
 file(GLOB before ${dir}/cache/*)
 file(REMOVE_RECURSE ${dir}/cache)
 execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_time=0.002
