@@ -437,9 +437,14 @@ ReportResult write_report(const std::string& run_dir, int track) {
                         "a restart), whose log and report give the steadiness.";
                 doc.push_back({Block::para, text, "", {}});
             } else {
+                // A change of dp is NaN where dp at the window's start is below W/A / 2.
+                auto dp_pct = [](double c) {
+                    return std::isfinite(c) ? fmt(100 * c, "%+.2f") + " %"
+                                            : std::string("n/a (dp at its start below W/A / 2)");
+                };
                 const auto& last = fl.windows.back();
-                text += " Over the last " + fmt(check) + " s: dp " +
-                        fmt(100 * last.dp_change, "%+.2f") + " %, bed height " +
+                text += " Over the last " + fmt(check) + " s: dp " + dp_pct(last.dp_change) +
+                        ", bed height " +
                         fmt(100 * last.height_change, "%+.2f") +
                         " % (series.csv, the samples nearest each window's ends; the mean and "
                         "standard deviation of dp / (W/A) over the window's samples).";
@@ -449,10 +454,7 @@ ReportResult write_report(const std::string& run_dir, int track) {
                      "std dp / (W/A)", "bed height at its end [mm]", "change of height"}};
                 for (const auto& w : fl.windows)
                     t.push_back({fmt(w.t_begin, "%.4g") + " - " + fmt(w.t_end, "%.4g"),
-                                 fmt(w.dp_ratio_end, "%.4f"),
-                                 std::isfinite(w.dp_change)
-                                     ? fmt(100 * w.dp_change, "%+.2f") + " %"
-                                     : "n/a (dp at its start below W/A / 2)",
+                                 fmt(w.dp_ratio_end, "%.4f"), dp_pct(w.dp_change),
                                  fmt(w.dp_ratio_mean, "%.4f"), fmt(w.dp_ratio_std, "%.1e"),
                                  fmt(1e3 * w.height_end, "%.3f"),
                                  fmt(100 * w.height_change, "%+.2f") + " %"});
