@@ -6,7 +6,9 @@
 //   fluidize  - N2 through the whole bottom at the background velocity (U_mf for B, U_mb for A)
 //               for fluidize.time (1 s in the paper). Criterion: a fixed time, as in the paper;
 //               at its end the log reports how steady the bed is (relative change of the pressure
-//               drop and of the bed height over the last fluidize.check_time);
+//               drop and of the bed height over the last fluidize.check_time), and the report
+//               states when the bed first met the steadiness criterion (fluidize.steady_*) and
+//               whether it meets it at t0;
 //   inject    - the nozzle cells (nozzle.nx x nozzle.ny bottom cells, centred) blow CO2 at
 //               inject.velocity for inject.duration, then N2 at the background velocity again;
 //   rise      - until rise.after_eruption seconds after the main bubble (the most tracer)
@@ -56,6 +58,9 @@ struct CaseDefaults {
     double u_background, u_mf, u_inj, t_inj, rise_time, interval;
     bubbles::SliceMode mode;
     bool free_slip_front_back;
+    // Windows of fluidize.check_time the steadiness criterion asks for: the A bed at U_mb keeps
+    // expanding slowly, by less than the criterion in some single windows (VALIDATION.md 2h).
+    int steady_windows;
 };
 
 Grid make_grid(int nx, int ny, int nz, double hx, double hy, double hz) {
@@ -70,10 +75,11 @@ Grid make_grid(int nx, int ny, int nz, double hx, double hy, double hz) {
 // CO2 at 0.1 m/s for 0.035 s, free-slip front and back.
 const CaseDefaults case_b{"geldart-b-bubble", "geldart-b", make_grid(50, 5, 150, 1e-3, 1e-3, 1e-3),
                           4, 5, 0.22, 0.22, 5.0, 0.070, 0.3, 1e-3,
-                          bubbles::SliceMode::centre_slice, false};
+                          bubbles::SliceMode::centre_slice, false, 1};
 const CaseDefaults case_a{"geldart-a-bubble", "geldart-a",
                           make_grid(58, 2, 90, 0.0232 / 58, 0.0006 / 2, 0.036 / 90), 4, 2, 9.0e-3,
-                          5.9e-3, 0.1, 0.035, 0.3, 1e-3, bubbles::SliceMode::depth_average, true};
+                          5.9e-3, 0.1, 0.035, 0.3, 1e-3, bubbles::SliceMode::depth_average, true,
+                          2};
 
 std::vector<ParamSpec> case_params(const CaseDefaults& c) {
     std::vector<ParamSpec> p{
@@ -83,6 +89,15 @@ std::vector<ParamSpec> case_params(const CaseDefaults& c) {
                    "background fluidization before the injection (fixed time, as in the paper)"),
         real_param("fluidize.check_time", 0.1, "s", 1e-5, 100,
                    "window over which the steadiness of dp and bed height is reported"),
+        real_param("fluidize.steady_dp", 0.003, "-", 0, 1,
+                   "steadiness criterion of the report: |relative change of dp| over a window "
+                   "of fluidize.check_time at most this"),
+        real_param("fluidize.steady_height", 0.002, "-", 0, 1,
+                   "steadiness criterion of the report: |relative change of the bed height| "
+                   "over a window at most this"),
+        int_param("fluidize.steady_windows", c.steady_windows, 1, 1000,
+                  "steadiness criterion of the report: consecutive windows (ending at t0, "
+                  "t0 - check_time, ...) that must hold"),
         int_param("nozzle.nx", c.nozzle_nx, 1, 10000, "nozzle width in bottom cells (x), centred"),
         int_param("nozzle.ny", c.nozzle_ny, 1, 10000, "nozzle depth in bottom cells (y), centred"),
         real_param("inject.velocity", c.u_inj, "m/s", 0, 1000, "CO2 injection velocity U_inj"),
@@ -129,7 +144,8 @@ bool acts_after_t0(const std::string& key) {
     for (const char* k : {"inject.velocity", "inject.duration", "run.end_time", "prepare.cache",
                           "prepare.reuse", "prepare.checkpoint_interval",
                           "species.diffusivity_factor", "bubbles.u_mf", "bubbles.eps_mf",
-                          "fluidize.check_time", "bubbles.snapshot_times"})
+                          "fluidize.check_time", "fluidize.steady_dp", "fluidize.steady_height",
+                          "fluidize.steady_windows", "bubbles.snapshot_times"})
         if (key == k)
             return true;
     return key.starts_with("rise.") || key.starts_with("output.");

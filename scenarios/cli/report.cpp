@@ -270,12 +270,17 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
         return f;
     // Half the sample spacing: a time within it of a sample is that sample's.
     const double tol = 0.5 * (s.rows[1][ct] - s.rows[0][ct]);
+    // The sample nearest t (the rows are in time order: a restart drops the rows after its
+    // checkpoint before it writes again), the earlier one on a tie.
     auto nearest = [&](double t) {
-        std::size_t best = 0;
-        for (std::size_t i = 1; i < s.rows.size(); ++i)
-            if (std::abs(s.rows[i][ct] - t) < std::abs(s.rows[best][ct] - t))
-                best = i;
-        return best;
+        const auto it = std::lower_bound(s.rows.begin(), s.rows.end(), t,
+                                         [&](const auto& r, double q) { return r[ct] < q; });
+        std::size_t i = static_cast<std::size_t>(it - s.rows.begin());
+        if (i == s.rows.size())
+            return i - 1;
+        if (i > 0 && std::abs(s.rows[i - 1][ct] - t) <= std::abs(s.rows[i][ct] - t))
+            --i;
+        return i;
     };
     f.t_first = s.rows.front()[ct];
     const std::size_t i0 = nearest(t0);
@@ -301,8 +306,9 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
         FluidizationWindow w{a, b, rb[cp] / rb[cw], rb[ch], dp_change, (rb[ch] - ra[ch]) / ra[ch], 0, 0};
         double sum = 0, sq = 0;
         int n = 0;
-        for (const auto& r : s.rows)
-            if (r[ct] > a + tol && r[ct] <= b + tol) {
+        // The samples in (a, b]: from the one nearest a on (the rows are in time order).
+        for (std::size_t i = nearest(a); i < s.rows.size() && s.rows[i][ct] <= b + tol; ++i)
+            if (const auto& r = s.rows[i]; r[ct] > a + tol) {
                 const double q = r[cp] / r[cw];
                 sum += q;
                 sq += q * q;
@@ -316,6 +322,29 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
     }
     std::reverse(f.windows.begin(), f.windows.end());
     return f;
+}
+
+bool holds(const FluidizationWindow& w, const SteadyCriterion& c) {
+    return std::isfinite(w.dp_change) && std::abs(w.dp_change) <= c.dp &&
+           std::abs(w.height_change) <= c.height;
+}
+
+Steadiness steadiness(const std::vector<FluidizationWindow>& windows, const SteadyCriterion& c) {
+    Steadiness r;
+    const std::size_t need = static_cast<std::size_t>(std::max(c.windows, 1));
+    std::size_t run = 0; // holding windows in a row, up to the current one
+    for (std::size_t k = 0; k < windows.size(); ++k) {
+        run = holds(windows[k], c) ? run + 1 : 0;
+        if (run == need) {
+            if (!std::isfinite(r.first))
+                r.first = windows[k].t_end;
+            r.since = windows[k].t_end; // the first `need` of this run
+        }
+    }
+    r.at_t0 = run >= need;
+    if (!r.at_t0)
+        r.since = std::numeric_limits<double>::quiet_NaN();
+    return r;
 }
 
 ReportResult write_report(const std::string& run_dir, int track) {
@@ -423,7 +452,24 @@ ReportResult write_report(const std::string& run_dir, int track) {
     };
     const double t0 = param("fluidize.time"), check = param("fluidize.check_time");
     if (std::isfinite(t0) && std::isfinite(check) && fs::exists(series)) {
-        const Fluidization fl = fluidization(series.string(), t0, check);
+        // Every window the series covers for the criterion (the windows are aligned on t0, so
+        // a run's own series gives the same windows whatever its length); the table shows the
+        // last twelve.
+        const Fluidization all = fluidization(series.string(), t0, check, 100000);
+        Fluidization fl = all;
+        if (fl.windows.size() > 12)
+            fl.windows.erase(fl.windows.begin(), fl.windows.end() - 12);
+        // The criterion: the run's parameters; a run made before they existed gets the
+        // defaults of the geldart-b-bubble scene (one window).
+        SteadyCriterion crit;
+        if (std::isfinite(param("fluidize.steady_dp")))
+            crit.dp = param("fluidize.steady_dp");
+        if (std::isfinite(param("fluidize.steady_height")))
+            crit.height = param("fluidize.steady_height");
+        const bool crit_given = std::isfinite(param("fluidize.steady_windows"));
+        if (crit_given)
+            crit.windows = static_cast<int>(param("fluidize.steady_windows"));
+        const Steadiness st = steadiness(all.windows, crit);
         if (fl.found) {
             doc.push_back({Block::heading, "## Fluidized bed before the injection", "", {}});
             std::string text = "At t0 = " + fmt(t0) + " s: dp " + fmt(fl.dp, "%.2f") + " Pa (W/A " +
@@ -449,15 +495,41 @@ ReportResult write_report(const std::string& run_dir, int track) {
                         " % (series.csv, the samples nearest each window's ends; the mean and "
                         "standard deviation of dp / (W/A) over the window's samples).";
                 doc.push_back({Block::para, text, "", {}});
+                // The criterion and the time it took (the issue: "state the criterion and the
+                // time it took"), from every window of the series.
+                std::string sc = "Steadiness criterion: dp within " + fmt(100 * crit.dp, "%.2f") +
+                                 " % and bed height within " + fmt(100 * crit.height, "%.2f") +
+                                 " % over each of " + std::to_string(crit.windows) +
+                                 " consecutive window(s) of " + fmt(check) +
+                                 " s (fluidize.steady_dp, fluidize.steady_height, "
+                                 "fluidize.steady_windows" +
+                                 (crit_given ? std::string(")")
+                                             : std::string("; this run's params.toml predates "
+                                                           "them: the defaults of one window)")) +
+                                 ". ";
+                if (!std::isfinite(st.first))
+                    sc += "**Not steady by it** in the " + std::to_string(all.windows.size()) +
+                          " window(s) from t = " + fmt(all.windows.front().t_begin, "%.4g") +
+                          " to t0.";
+                else if (st.at_t0)
+                    sc += "**Steady by it at t0**: first at t = " + fmt(st.first, "%.4g") +
+                          " s, and without a break since t = " + fmt(st.since, "%.4g") + " s.";
+                else
+                    sc += "**Not steady by it at t0**: it held first at t = " +
+                          fmt(st.first, "%.4g") +
+                          " s, but not over the last window(s) before t0.";
+                doc.push_back({Block::para, sc, "", {}});
                 std::vector<std::vector<std::string>> t{
                     {"window [s]", "dp / (W/A) at its end", "change of dp", "mean dp / (W/A)",
-                     "std dp / (W/A)", "bed height at its end [mm]", "change of height"}};
+                     "std dp / (W/A)", "bed height at its end [mm]", "change of height",
+                     "within the criterion"}};
                 for (const auto& w : fl.windows)
                     t.push_back({fmt(w.t_begin, "%.4g") + " - " + fmt(w.t_end, "%.4g"),
                                  fmt(w.dp_ratio_end, "%.4f"), dp_pct(w.dp_change),
                                  fmt(w.dp_ratio_mean, "%.4f"), fmt(w.dp_ratio_std, "%.1e"),
                                  fmt(1e3 * w.height_end, "%.3f"),
-                                 fmt(100 * w.height_change, "%+.2f") + " %"});
+                                 fmt(100 * w.height_change, "%+.2f") + " %",
+                                 holds(w, crit) ? "yes" : "no"});
                 doc.push_back({Block::table, "", "", t});
             }
         }

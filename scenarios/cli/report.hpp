@@ -61,6 +61,25 @@ struct Fluidization {
 [[nodiscard]] Fluidization fluidization(const std::string& series_csv, double t0, double check,
                                         int max_windows = 12);
 
+// The steadiness criterion of the bubble scenes (fluidize.steady_dp, fluidize.steady_height,
+// fluidize.steady_windows): a window holds when |dp change| <= dp and |height change| <= height
+// (a window whose dp change is n/a does not); the bed is steady at the end of `windows`
+// consecutive holding windows.
+struct SteadyCriterion {
+    double dp = 0.003, height = 0.002; // [-]
+    int windows = 1;
+};
+struct Steadiness {
+    double first = std::numeric_limits<double>::quiet_NaN(); // end of the first run of `windows`
+                                                             // holding windows [s]; NaN: none
+    bool at_t0 = false;  // the last `windows` windows, ending at t0, hold
+    double since = std::numeric_limits<double>::quiet_NaN(); // at_t0: the end of the first
+                         // `windows` of the unbroken run of holding windows that reaches t0 [s]
+};
+[[nodiscard]] bool holds(const FluidizationWindow& w, const SteadyCriterion& c);
+[[nodiscard]] Steadiness steadiness(const std::vector<FluidizationWindow>& windows,
+                                    const SteadyCriterion& c);
+
 // Throws ConfigError when the directory has no bubble analysis. track > 0 reports that bubble
 // track instead of the main one (bubbles::main_track), into report-track<N>.md/.html and
 // kbe-track<N>.csv (its plots named ..._track<N>), so the run's own report is kept: for comparing

@@ -167,6 +167,31 @@ TEST_CASE("fluidized bed before the injection: windows of fluidize.check_time en
     CHECK(md.find(row) != std::string::npos);
     CHECK(md.find("n/a (dp at its start below W/A / 2)") != std::string::npos);
 
+    // The criterion, from the windows above: dp and height changes of the analytic series.
+    // Height over 0.04-0.06: dH (e^-2 - e^-3) / h(0.04) = 0.245 %; over 0.06-0.08: 0.090 %;
+    // dp over 0.04-0.06: -0.079 %. The defaults (0.3 %, 0.2 %) hold for the last window only.
+    CHECK(std::abs(f.windows[2].height_change - 0.00245) < 5e-5);
+    CHECK_FALSE(cli::holds(f.windows[2], cli::SteadyCriterion{}));
+    CHECK(cli::holds(f.windows[3], cli::SteadyCriterion{}));
+    CHECK(md.find("predates them") != std::string::npos); // no fluidize.steady_* in params.toml
+    CHECK(md.find("**Steady by it at t0**: first at t = 0.08 s") != std::string::npos);
+    CHECK(md.find("| +0.09 % | yes |") != std::string::npos);
+    // Two windows with a 0.3 % height bound: 0.04-0.06 and 0.06-0.08 hold, steady from 0.08;
+    // two windows with the default 0.2 %: never.
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\n\"fluidize.time\" = 0.08  # [s]\n"
+                                          "\"fluidize.check_time\" = 0.02  # [s]\n"
+                                          "\"fluidize.steady_height\" = 0.003  # [-]\n"
+                                          "\"fluidize.steady_windows\" = 2\n";
+    std::string md2 = slurp(cli::write_report(dir.string()).markdown);
+    CHECK(md2.find("over each of 2 consecutive window(s) of 0.02 s") != std::string::npos);
+    CHECK(md2.find("**Steady by it at t0**: first at t = 0.08 s, and without a break since "
+                   "t = 0.08 s") != std::string::npos);
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\n\"fluidize.time\" = 0.08  # [s]\n"
+                                          "\"fluidize.check_time\" = 0.02  # [s]\n"
+                                          "\"fluidize.steady_windows\" = 2\n";
+    md2 = slurp(cli::write_report(dir.string()).markdown);
+    CHECK(md2.find("**Not steady by it** in the 4 window(s) from t = 0 to t0.") != std::string::npos);
+
     // A run whose series starts at t0 (from the cached fluidized bed): the state at t0, no windows.
     write_fluidizing_series(dir / "series.csv", 80);
     const auto late = cli::fluidization((dir / "series.csv").string(), t0, check);
@@ -174,4 +199,37 @@ TEST_CASE("fluidized bed before the injection: windows of fluidize.check_time en
     CHECK(late.windows.empty());
     CHECK(slurp(cli::write_report(dir.string()).markdown).find("was fluidized by the run that made") !=
           std::string::npos);
+}
+
+TEST_CASE("steadiness criterion: the first run of holding windows, and the run that reaches t0") {
+    // Why: the report states when the bed first met the criterion and whether it meets it at t0;
+    // a bed that was steady and then moved again (the A bed at U_mb, VALIDATION.md 2h) must not
+    // be called steady at t0, and "since" must be the start of the last unbroken run.
+    const cli::SteadyCriterion c{0.003, 0.002, 2};
+    auto win = [](double t_end, double dp, double h) {
+        return cli::FluidizationWindow{t_end - 0.05, t_end, 1, 0.018, dp, h, 1, 0};
+    };
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    // holds: no (dp n/a), yes, yes, no (height), yes, yes
+    const std::vector<cli::FluidizationWindow> w{win(0.05, nan, 0), win(0.10, 0.001, 0.001),
+                                                 win(0.15, -0.003, -0.002), win(0.20, 0, 0.0034),
+                                                 win(0.25, 0.0001, 0.0019), win(0.30, 0, 0)};
+    CHECK_FALSE(cli::holds(w[0], c));
+    CHECK(cli::holds(w[2], c)); // at the bounds: within
+    const auto s = cli::steadiness(w, c);
+    CHECK(s.first == 0.15);
+    CHECK(s.at_t0);
+    CHECK(s.since == 0.30);
+    // The last window breaks: steady first at 0.15, not at t0.
+    auto w2 = w;
+    w2.back().height_change = -0.0021;
+    const auto s2 = cli::steadiness(w2, c);
+    CHECK(s2.first == 0.15);
+    CHECK_FALSE(s2.at_t0);
+    CHECK(std::isnan(s2.since));
+    // One window: steady from the first holding window, and since the one after the break.
+    const auto s1 = cli::steadiness(w, cli::SteadyCriterion{0.003, 0.002, 1});
+    CHECK(s1.first == 0.10);
+    CHECK(s1.since == 0.25);
+    CHECK(std::isnan(cli::steadiness({}, c).first));
 }
