@@ -283,14 +283,24 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
         return i;
     };
     f.t_first = s.rows.front()[ct];
-    const std::size_t i0 = nearest(t0);
-    if (std::abs(s.rows[i0][ct] - t0) > tol)
-        return f; // the series does not reach t0
+    const double t_last = s.rows.back()[ct];
+    std::size_t i0 = nearest(t0);
+    // The windows' ends are t0 - k check; a run still fluidizing (its series ends before t0)
+    // has those up to its last sample, and its state is that of the last sample.
+    int k_first = 0;
+    if (std::abs(s.rows[i0][ct] - t0) > tol) {
+        if (!(t_last < t0))
+            return f; // past t0 with no sample there (a gap in the series): nothing to say
+        f.reached = false;
+        i0 = s.rows.size() - 1;
+        k_first = static_cast<int>(std::ceil((t0 - t_last - tol) / check));
+    }
     f.found = true;
+    f.t_state = s.rows[i0][ct];
     f.dp = s.rows[i0][cp];
     f.weight_per_area = s.rows[i0][cw];
     f.height = s.rows[i0][ch];
-    for (int k = 0; k < max_windows; ++k) {
+    for (int k = k_first; k < k_first + max_windows; ++k) {
         const double b = t0 - k * check;
         double a = b - check;
         if (a < f.t_first - tol)
@@ -472,11 +482,22 @@ ReportResult write_report(const std::string& run_dir, int track) {
         const Steadiness st = steadiness(all.windows, crit);
         if (fl.found) {
             doc.push_back({Block::heading, "## Fluidized bed before the injection", "", {}});
-            std::string text = "At t0 = " + fmt(t0) + " s: dp " + fmt(fl.dp, "%.2f") + " Pa (W/A " +
+            const std::string when = fl.reached ? "t0" : "the last window";
+            std::string text =
+                (fl.reached ? "At t0 = " + fmt(t0) + " s"
+                            : "The run has not reached t0 = " + fmt(t0) +
+                                  " s (it is still fluidizing, or stopped before the injection): "
+                                  "at its last sample, t = " +
+                                  fmt(fl.t_state, "%.4g") + " s") +
+                ": dp " + fmt(fl.dp, "%.2f") + " Pa (W/A " +
                                fmt(fl.weight_per_area, "%.2f") + " Pa, dp / (W/A) " +
                                fmt(fl.dp / fl.weight_per_area, "%.4f") + "), bed height " +
                                fmt(1e3 * fl.height, "%.3f") + " mm.";
-            if (fl.windows.empty()) {
+            if (fl.windows.empty() && !fl.reached) {
+                text += " No window of fluidize.check_time = " + fmt(check) +
+                        " s (ending at t0 - k check) lies within its series yet.";
+                doc.push_back({Block::para, text, "", {}});
+            } else if (fl.windows.empty()) {
                 text += " This run's series starts at t = " + fmt(fl.t_first) +
                         " s, after t0 - fluidize.check_time: its bed was fluidized by the run "
                         "that made the checkpoint it started from (the cached fluidized bed or "
@@ -489,7 +510,8 @@ ReportResult write_report(const std::string& run_dir, int track) {
                                             : std::string("n/a (dp at its start below W/A / 2)");
                 };
                 const auto& last = fl.windows.back();
-                text += " Over the last " + fmt(check) + " s: dp " + dp_pct(last.dp_change) +
+                text += " Over the last window (" + fmt(last.t_begin, "%.4g") + " - " +
+                        fmt(last.t_end, "%.4g") + " s): dp " + dp_pct(last.dp_change) +
                         ", bed height " +
                         fmt(100 * last.height_change, "%+.2f") +
                         " % (series.csv, the samples nearest each window's ends; the mean and "
@@ -510,14 +532,14 @@ ReportResult write_report(const std::string& run_dir, int track) {
                 if (!std::isfinite(st.first))
                     sc += "**Not steady by it** in the " + std::to_string(all.windows.size()) +
                           " window(s) from t = " + fmt(all.windows.front().t_begin, "%.4g") +
-                          " to t0.";
+                          " to " + (fl.reached ? std::string("t0") : fmt(all.windows.back().t_end, "%.4g") + " s") + ".";
                 else if (st.at_t0)
-                    sc += "**Steady by it at t0**: first at t = " + fmt(st.first, "%.4g") +
-                          " s, and without a break since t = " + fmt(st.since, "%.4g") + " s.";
+                    sc += "**Steady by it at " + when + "**: first at t = " +
+                          fmt(st.first, "%.4g") + " s, and without a break since t = " +
+                          fmt(st.since, "%.4g") + " s.";
                 else
-                    sc += "**Not steady by it at t0**: it held first at t = " +
-                          fmt(st.first, "%.4g") +
-                          " s, but not over the last window(s) before t0.";
+                    sc += "**Not steady by it at " + when + "**: it held first at t = " +
+                          fmt(st.first, "%.4g") + " s, but not over the last window(s).";
                 doc.push_back({Block::para, sc, "", {}});
                 std::vector<std::vector<std::string>> t{
                     {"window [s]", "dp / (W/A) at its end", "change of dp", "mean dp / (W/A)",

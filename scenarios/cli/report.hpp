@@ -44,7 +44,10 @@ struct TracerBudgetRow {
 // that the series covers, in time order. A change is (end - begin) / begin of the samples
 // nearest the window's ends, as the run's log states it at t0 for the last window. A run
 // started at or after t0 - check (from the cached fluidized bed, or a restart) has none: its
-// fluidization is in the run that made its checkpoint.
+// fluidization is in the run that made its checkpoint. A series that ends before t0 (a run still
+// fluidizing) gives its last sample's state and the windows, still aligned on t0, that end by
+// then: a long fluidization can be watched, and injected into earlier by a restart with
+// another fluidize.time (README).
 struct FluidizationWindow {
     double t_begin, t_end;                 // [s]
     double dp_ratio_end, height_end;       // dp / (W/A) [-], bed height [m], at t_end
@@ -53,9 +56,12 @@ struct FluidizationWindow {
     double dp_ratio_mean, dp_ratio_std;    // of the samples in (t_begin, t_end] [-]
 };
 struct Fluidization {
-    bool found = false; // the series has the columns and a sample at t0
+    bool found = false;  // the series has the columns and a sample at t0, or ends before t0
+    bool reached = true; // it has the sample at t0; false: a run still fluidizing, whose
+                         // windows end at its last sample at the latest
     double t_first = 0, t0 = 0, check = 0;            // [s]
-    double dp = 0, weight_per_area = 0, height = 0;   // at t0: [Pa], [Pa], [m]
+    double t_state = 0;                               // t0, or the last sample's time [s]
+    double dp = 0, weight_per_area = 0, height = 0;   // at t_state: [Pa], [Pa], [m]
     std::vector<FluidizationWindow> windows;
 };
 [[nodiscard]] Fluidization fluidization(const std::string& series_csv, double t0, double check,

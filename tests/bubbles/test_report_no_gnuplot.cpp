@@ -192,7 +192,31 @@ TEST_CASE("fluidized bed before the injection: windows of fluidize.check_time en
     md2 = slurp(cli::write_report(dir.string()).markdown);
     CHECK(md2.find("**Not steady by it** in the 4 window(s) from t = 0 to t0.") != std::string::npos);
 
+    // A run still fluidizing (t0 = 0.2 s, its series to 0.1 s): its last sample's state and the
+    // windows aligned on t0 that end by then: 0 - 0.02, ..., 0.08 - 0.1.
+    const auto running = cli::fluidization((dir / "series.csv").string(), 0.2, check, 100);
+    REQUIRE(running.found);
+    CHECK_FALSE(running.reached);
+    CHECK(running.t_state == doctest::Approx(0.1).epsilon(1e-12));
+    CHECK(running.height == doctest::Approx(h_at(0.1)).epsilon(1e-14));
+    REQUIRE(running.windows.size() == 5);
+    CHECK(running.windows.back().t_end == doctest::Approx(0.1).epsilon(1e-12));
+    CHECK(running.windows.back().height_change ==
+          doctest::Approx((h_at(0.1) - h_at(0.08)) / h_at(0.08)).epsilon(1e-12));
+    CHECK(std::abs(running.windows.front().t_begin) < 1e-12);
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\n\"fluidize.time\" = 0.2  # [s]\n"
+                                          "\"fluidize.check_time\" = 0.02  # [s]\n"
+                                          "\"fluidize.steady_windows\" = 2\n";
+    md2 = slurp(cli::write_report(dir.string()).markdown);
+    CHECK(md2.find("The run has not reached t0 = 0.2 s") != std::string::npos);
+    // Height over 0.08 - 0.1: dH (e^-4 - e^-5) / h(0.08) = 0.033 %: 0.06 - 0.08 and 0.08 - 0.1.
+    CHECK(md2.find("**Steady by it at the last window**: first at t = 0.1 s") != std::string::npos);
+    // Past t0 with no sample at t0 (a gap): nothing.
+    CHECK_FALSE(cli::fluidization((dir / "series.csv").string(), 0.0995, check).found);
+
     // A run whose series starts at t0 (from the cached fluidized bed): the state at t0, no windows.
+    std::ofstream(dir / "params.toml") << "# scenario: synthetic\n\"fluidize.time\" = 0.08  # [s]\n"
+                                          "\"fluidize.check_time\" = 0.02  # [s]\n";
     write_fluidizing_series(dir / "series.csv", 80);
     const auto late = cli::fluidization((dir / "series.csv").string(), t0, check);
     CHECK(late.found);
