@@ -529,10 +529,12 @@ ReportResult write_report(const std::string& run_dir, int track) {
                                              : std::string("; this run's params.toml predates "
                                                            "them: the defaults of one window)")) +
                                  ". ";
+                const std::string to =
+                    fl.reached ? std::string("t0") : fmt(all.windows.back().t_end, "%.4g") + " s";
                 if (!std::isfinite(st.first))
                     sc += "**Not steady by it** in the " + std::to_string(all.windows.size()) +
                           " window(s) from t = " + fmt(all.windows.front().t_begin, "%.4g") +
-                          " to " + (fl.reached ? std::string("t0") : fmt(all.windows.back().t_end, "%.4g") + " s") + ".";
+                          " to " + to + ".";
                 else if (st.at_t0)
                     sc += "**Steady by it at " + when + "**: first at t = " +
                           fmt(st.first, "%.4g") + " s, and without a break since t = " +
