@@ -6,9 +6,9 @@
 //   fluidize  - N2 through the whole bottom at the background velocity (U_mf for B, U_mb for A)
 //               for fluidize.time (1 s in the paper). Criterion: a fixed time, as in the paper;
 //               at its end the log reports how steady the bed is (relative change of the pressure
-//               drop and of the bed height over the last fluidize.check_time), and the report
-//               states when the bed first met the steadiness criterion (fluidize.steady_*) and
-//               whether it meets it at t0;
+//               drop and of the bed height over the last fluidize.check_time) and whether it
+//               meets the steadiness criterion (fluidize.steady_*, scenarios/steadiness.hpp; a
+//               warning when not); the report states when the bed first met it;
 //   inject    - the nozzle cells (nozzle.nx x nozzle.ny bottom cells, centred) blow CO2 at
 //               inject.velocity for inject.duration, then N2 at the background velocity again;
 //   rise      - until rise.after_eruption seconds after the main bubble (the most tracer)
@@ -31,6 +31,7 @@
 #include "engine/errors.hpp"
 #include "scenarios/fluidized_bed.hpp"
 #include "scenarios/settle_bed.hpp"
+#include "scenarios/steadiness.hpp"
 #include "systems/bubbles/bubble_analysis.hpp"
 #include "systems/species/species_setup.hpp"
 
@@ -40,6 +41,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -336,19 +338,27 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
                     }});
 
     // Stage log and the stop after eruption (sync point, after the analysis of the step).
+    // The steadiness criterion's samples: dp and bed height at t0 - k check, k = 0 .. windows,
+    // taken by the run that was running then (a run started later has not measured them).
+    const fluidized::SteadyCriterion crit{p.real("fluidize.steady_dp"),
+                                          p.real("fluidize.steady_height"),
+                                          int(p.integer("fluidize.steady_windows"))};
     struct StageState {
         bool started = false, fluidized = false, injected = false;
-        double dp0 = 0, h0 = 0, t_ref = 0, stop_at = -1;
+        double stop_at = -1;
+        std::vector<double> dp, h; // at t0 - k check; NaN until measured
         std::size_t events_seen = 0; // bubble events already checked for the main eruption
     };
     auto st = std::make_shared<StageState>();
+    st->dp.assign(std::size_t(crit.windows) + 1, std::numeric_limits<double>::quiet_NaN());
+    st->h = st->dp;
     Simulation* s = sim.get();
     const double check = std::min(p.real("fluidize.check_time"), t0);
     const bool stop_on = p.flag("rise.stop_on_eruption");
     const double after = p.real("rise.after_eruption");
     const double dt = p.real("run.dt");
-    sim->add_sync_hook([s, st, t0, t_inj, check, stop_on, after, dt, thr0](World& wd,
-                                                                           std::int64_t) {
+    sim->add_sync_hook([s, st, t0, t_inj, check, crit, stop_on, after, dt, thr0](World& wd,
+                                                                                 std::int64_t) {
         const double t = s->time();
         if (!st->started) { // the first step of this process: a fresh run, a restart or the cache
             st->started = true;
@@ -356,24 +366,61 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
             st->fluidized = t_start >= t0 - 0.5 * dt; // logged by the run that reached t0
             st->injected = t_start >= t0 + t_inj - 0.5 * dt;
         }
-        if (!st->fluidized && t0 > 0 && t >= t0 - check - 0.5 * dt && st->dp0 == 0) {
-            st->dp0 = fluidized::bed_pressure_drop(wd);
-            st->h0 = bed_stats(wd).height;
-            st->t_ref = t;
+        if (!st->fluidized && t0 > 0 && check > 0) {
+            // The window ends t0 - k check this step is at (within half a step), if any.
+            const double k = std::round((t0 - t) / check);
+            if (k >= 0 && k < double(st->dp.size()) && std::abs(t0 - k * check - t) <= 0.5 * dt) {
+                st->dp[std::size_t(k)] = fluidized::bed_pressure_drop(wd);
+                st->h[std::size_t(k)] = bed_stats(wd).height;
+            }
         }
         if (!st->fluidized && t >= t0 - 0.5 * dt) {
             st->fluidized = true;
-            const double dp = fluidized::bed_pressure_drop(wd), h = bed_stats(wd).height;
-            // No reference values when the run started at or after t0 - check (restart, cache).
-            const std::string change =
-                st->dp0 != 0 && st->h0 > 0
-                    ? fmt::format("change over the last {:.4f} s: dp {:+.2f} %, height {:+.2f} %",
-                                  t - st->t_ref, 100 * (dp - st->dp0) / st->dp0,
-                                  100 * (h - st->h0) / st->h0)
-                    : std::string("change: not measured (this run started at t0)");
-            spdlog::info("fluidize: t = {:.4f} s | dp {:.2f} Pa (W/A {:.2f} Pa) | bed height {:.5f} "
-                         "m | {} | inject: nozzle to CO2",
-                         t, dp, fluidized::bed_weight_per_area(wd), h, change);
+            const double dp = fluidized::bed_pressure_drop(wd), h = bed_stats(wd).height,
+                         wa = fluidized::bed_weight_per_area(wd);
+            // The windows (t0 - k check, t0 - (k - 1) check], newest first, as the report has
+            // them; none measured when the run started after t0 - check (restart, cache).
+            std::string change = "change: not measured (this run started after t0 - "
+                                 "fluidize.check_time)";
+            bool steady = true, measured = true;
+            for (std::size_t k = 1; k < st->dp.size(); ++k) {
+                const double dp_a = st->dp[k], h_a = st->h[k];
+                const double dp_b = st->dp[k - 1], h_b = st->h[k - 1];
+                if (!std::isfinite(dp_a) || !std::isfinite(dp_b)) {
+                    measured = false;
+                    break;
+                }
+                const double dp_change = dp_a >= 0.5 * wa
+                                             ? (dp_b - dp_a) / dp_a
+                                             : std::numeric_limits<double>::quiet_NaN();
+                const double h_change = (h_b - h_a) / h_a;
+                if (k == 1)
+                    change = fmt::format("change over the last {:.4f} s: dp {}, height {:+.2f} %",
+                                         check,
+                                         std::isfinite(dp_change)
+                                             ? fmt::format("{:+.2f} %", 100 * dp_change)
+                                             : std::string("n/a (below W/A / 2 at its start)"),
+                                         100 * h_change);
+                steady = steady && fluidized::holds(dp_change, h_change, crit);
+            }
+            const std::string rule =
+                fmt::format("dp within {:.2f} %, height within {:.2f} % over {} window(s) of "
+                            "{:.4f} s",
+                            100 * crit.dp, 100 * crit.height, crit.windows, check);
+            const std::string verdict =
+                !measured ? "steadiness criterion (" + rule + "): not measured by this run"
+                : steady  ? "steady by the criterion (" + rule + ")"
+                          : "NOT steady by the criterion (" + rule +
+                                "): injected at the fixed fluidize.time all the same (the "
+                                "report lists the windows)";
+            const std::string line = fmt::format(
+                "fluidize: t = {:.4f} s | dp {:.2f} Pa (W/A {:.2f} Pa) | bed height {:.5f} m | "
+                "{} | {} | inject: nozzle to CO2",
+                t, dp, wa, h, change, verdict);
+            if (measured && !steady)
+                spdlog::warn("{}", line);
+            else
+                spdlog::info("{}", line);
         }
         if (!st->injected && t >= t0 + t_inj - 0.5 * dt) {
             st->injected = true;

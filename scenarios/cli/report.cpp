@@ -335,8 +335,7 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
 }
 
 bool holds(const FluidizationWindow& w, const SteadyCriterion& c) {
-    return std::isfinite(w.dp_change) && std::abs(w.dp_change) <= c.dp &&
-           std::abs(w.height_change) <= c.height;
+    return fluidized::holds(w.dp_change, w.height_change, c);
 }
 
 Steadiness steadiness(const std::vector<FluidizationWindow>& windows, const SteadyCriterion& c) {

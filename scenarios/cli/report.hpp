@@ -5,6 +5,8 @@
 // (report/*.png through gnuplot, or .dat + .gp when gnuplot is missing), and the table of
 // simulated K_be beside every correlation of SPEC.md §6 for the same D_b, U_b and U_mf, and the
 // tracer budget of the domain (SPEC.md §4) from the run's tracer probes in series.csv.
+#include "scenarios/steadiness.hpp"
+
 #include <limits>
 #include <string>
 #include <vector>
@@ -71,10 +73,7 @@ struct Fluidization {
 // fluidize.steady_windows): a window holds when |dp change| <= dp and |height change| <= height
 // (a window whose dp change is n/a does not); the bed is steady at the end of `windows`
 // consecutive holding windows.
-struct SteadyCriterion {
-    double dp = 0.003, height = 0.002; // [-]
-    int windows = 1;
-};
+using SteadyCriterion = fluidized::SteadyCriterion; // scenarios/steadiness.hpp
 struct Steadiness {
     double first = std::numeric_limits<double>::quiet_NaN(); // end of the first run of `windows`
                                                              // holding windows [s]; NaN: none

@@ -5,6 +5,8 @@
 # change the injection only from before t0 (below). Then a run with
 # prepare.cache=none must neither read nor write the cache. A settling that ends at prepare.max_time
 # short of rest says so (the smoke bed is still falling at 0.03 s); one that reaches rest does not.
+# The stage log at t0 gives the steadiness criterion's verdict: not steady, not measured (a restart
+# inside the last window), steady (the A smoke bed with wide bounds).
 set(dir ${CMAKE_CURRENT_BINARY_DIR}/cli_prepare_cache)
 file(REMOVE_RECURSE ${dir})
 set(ENV{FLUIDBED_CACHE} ${dir}/cache)
@@ -19,7 +21,9 @@ function(fb_run out expect)
     message(FATAL_ERROR "run '${out}': expected '${expect}' in the log:\n${log}")
   endif()
 endfunction()
-fb_run(first "fluidized bed cached as")
+# The stage log at t0 judges the bed by the steadiness criterion (fluidize.steady_*): the smoke
+# bed after 10 ms is still settling into its fluidized state (height -13 % over the last 5 ms).
+fb_run(first "NOT steady by the criterion.*fluidized bed cached as")
 fb_run(second "fluidized bed loaded from")
 fb_run(third "fluidized bed loaded from" --set inject.velocity=2)
 # The cell and particle snapshots at 29 ms of runs a and b must be bit-identical.
@@ -52,6 +56,10 @@ execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/early/checkp
 if(NOT rc EQUAL 0 OR NOT log MATCHES "replaces the checkpoint's")
   message(FATAL_ERROR "restart before t0 with inject.velocity=2 (rc ${rc}):\n${log}")
 endif()
+# That restart (at 8 ms) came after the last window's start (t0 - check = 5 ms): not measured.
+if(NOT log MATCHES "steadiness criterion [(][^\n]*[)]: not measured by this run")
+  message(FATAL_ERROR "a restart inside the last window did not say the criterion was not measured:\n${log}")
+endif()
 fb_same_snapshots(early third "restarted before t0 with inject.velocity=2, the run differs from the 2 m/s case")
 execute_process(COMMAND ${FB} run geldart-b-bubble --restart ${dir}/third/checkpoints/latest.ckpt
                         --set inject.velocity=3 --out ${dir}/late
@@ -82,4 +90,16 @@ execute_process(COMMAND ${FB} ${common} --set prepare.cache=none --set run.end_t
                         --out ${dir}/rest RESULT_VARIABLE rc ERROR_VARIABLE log)
 if(NOT rc EQUAL 0 OR log MATCHES "not at rest" OR NOT log MATCHES "at rest at t =")
   message(FATAL_ERROR "a settling stopped at rest (prepare.ke_ratio=1) was reported wrongly (rc ${rc}):\n${log}")
+endif()
+# The same criterion met: the A smoke bed carries its weight from the start (dp 1.15 W/A), and
+# with 10 % bounds both windows of 2 ms hold (the report's table agrees: -4.6 % / +0.4 % in dp).
+execute_process(COMMAND ${FB} run geldart-a-bubble --preset smoke --set prepare.cache=none
+                        --set run.end_time=0.0051 --set fluidize.steady_dp=0.1
+                        --set fluidize.steady_height=0.1 --out ${dir}/a_steady
+                RESULT_VARIABLE rc ERROR_VARIABLE log OUTPUT_QUIET)
+if(NOT rc EQUAL 0 OR NOT log MATCHES "fluidize: t = [^\n]* steady by the criterion [(]dp within 10.00 %, height within 10.00 % over 2 window")
+  message(FATAL_ERROR "the A smoke bed with 10 % bounds was not steady by the criterion (rc ${rc}):\n${log}")
+endif()
+if(log MATCHES "NOT steady")
+  message(FATAL_ERROR "the A smoke bed with 10 % bounds was called NOT steady:\n${log}")
 endif()
