@@ -92,13 +92,13 @@ std::vector<ParamSpec> case_params(const CaseDefaults& c) {
         real_param("fluidize.check_time", 0.1, "s", 1e-5, 100,
                    "window over which the steadiness of dp and bed height is reported"),
         real_param("fluidize.steady_dp", 0.003, "-", 0, 1,
-                   "steadiness criterion of the report: |relative change of dp| over a window "
-                   "of fluidize.check_time at most this"),
+                   "steadiness criterion (stage log at t0, report): |relative change of dp| over "
+                   "a window of fluidize.check_time at most this"),
         real_param("fluidize.steady_height", 0.002, "-", 0, 1,
-                   "steadiness criterion of the report: |relative change of the bed height| "
+                   "steadiness criterion (stage log, report): |relative change of the bed height| "
                    "over a window at most this"),
         int_param("fluidize.steady_windows", c.steady_windows, 1, 1000,
-                  "steadiness criterion of the report: consecutive windows (ending at t0, "
+                  "steadiness criterion (stage log, report): consecutive windows (ending at t0, "
                   "t0 - check_time, ...) that must hold"),
         int_param("nozzle.nx", c.nozzle_nx, 1, 10000, "nozzle width in bottom cells (x), centred"),
         int_param("nozzle.ny", c.nozzle_ny, 1, 10000, "nozzle depth in bottom cells (y), centred"),
@@ -390,9 +390,7 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
                     measured = false;
                     break;
                 }
-                const double dp_change = dp_a >= 0.5 * wa
-                                             ? (dp_b - dp_a) / dp_a
-                                             : std::numeric_limits<double>::quiet_NaN();
+                const double dp_change = fluidized::dp_change(dp_a, dp_b, wa);
                 const double h_change = (h_b - h_a) / h_a;
                 if (k == 1)
                     change = fmt::format("change over the last {:.4f} s: dp {}, height {:+.2f} %",

@@ -8,6 +8,7 @@
 // end at t0, t0 - check, ... Header-only: the run's stage log (bubble_study.cpp) and the report
 // (scenarios/cli/report.cpp, part of the CLI executable) judge a window by the same test.
 #include <cmath>
+#include <limits>
 
 namespace fb::fluidized {
 
@@ -16,8 +17,16 @@ struct SteadyCriterion {
     int windows = 1;
 };
 
-// dp_change is NaN where dp at the window's start is no measure (below W/A / 2: the gas not yet
-// carrying the bed); such a window does not hold.
+// The relative change of dp over a window, (dp_end - dp_begin) / dp_begin; NaN where dp at the
+// window's start is no measure of a fluidized bed: below W/A / 2, the gas not yet carrying it
+// (dp = 0 when a run starts from the settled bed).
+[[nodiscard]] inline double dp_change(double dp_begin, double dp_end,
+                                      double weight_per_area) noexcept {
+    return dp_begin >= 0.5 * weight_per_area ? (dp_end - dp_begin) / dp_begin
+                                             : std::numeric_limits<double>::quiet_NaN();
+}
+
+// A window with a NaN dp_change does not hold.
 [[nodiscard]] inline bool holds(double dp_change, double height_change,
                                 const SteadyCriterion& c) noexcept {
     return std::isfinite(dp_change) && std::abs(dp_change) <= c.dp &&

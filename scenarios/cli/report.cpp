@@ -309,10 +309,7 @@ Fluidization fluidization(const std::string& series_csv, double t0, double check
             a = 0; // t0 - k check rounds to -1e-17 and the like
         const auto& ra = s.rows[nearest(a)];
         const auto& rb = s.rows[nearest(b)];
-        // A relative change of dp is no measure before the gas carries the bed (dp = 0 at the
-        // start of a run from the settled bed).
-        const double dp_change =
-            ra[cp] >= 0.5 * ra[cw] ? (rb[cp] - ra[cp]) / ra[cp] : std::numeric_limits<double>::quiet_NaN();
+        const double dp_change = fluidized::dp_change(ra[cp], rb[cp], ra[cw]);
         FluidizationWindow w{a, b, rb[cp] / rb[cw], rb[ch], dp_change, (rb[ch] - ra[ch]) / ra[ch], 0, 0};
         double sum = 0, sq = 0;
         int n = 0;
