@@ -84,6 +84,12 @@ public:
     using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity, LastDrift,
                           PendingKick>;
 
+    // Particles per task at least: each of the passes below streams five to seven columns, and
+    // on a bed whose columns come from memory (the 279 000-particle A bed) the hardware
+    // prefetchers need long runs to keep up. With default_grain (2 048) the kick-drift took
+    // 1.2-1.5x as long there; in pieces of 1 024 per pass, 1.4x (bench/README.md, session 32).
+    static constexpr std::size_t kick_grain = 16384;
+
     template <class V>
     void run(const StepContext& ctx, V& v) {
         const double dt = ctx.dt;
@@ -136,7 +142,7 @@ public:
                 m = q > m ? q : m;
             if (nan)
                 m = std::numeric_limits<double>::quiet_NaN();
-        });
+        }, kick_grain);
         double m = 0.0;
         for (const double q : vmax2)
             m = max_keeping_nan(m, q);
@@ -198,7 +204,8 @@ public:
     template <class V, class... Gs>
     static void kick(V& v, double dt) {
         Kick<V, Gs...> kk(v, dt);
-        parallel_for_blocks(kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
+        parallel_for_blocks(
+            kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); }, kick_grain);
     }
 };
 
@@ -224,7 +231,10 @@ public:
             auto& pending = v.template get<PendingKick>();
             pending.dt = ctx.dt;
             pending.apply = [kk = typename Pair::template Kick<V, Fs...>(v, ctx.dt)] {
-                parallel_for_blocks(kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
+                parallel_for_blocks(
+                    kk.u.size(),
+                    [&](std::size_t b, std::size_t e) { kk(b, e, 1); },
+                    Pair::kick_grain);
             };
             return;
         }
