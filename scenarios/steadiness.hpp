@@ -7,7 +7,9 @@
 // and the bed is steady at the end of steady_windows consecutive windows that hold. The windows
 // end at t0, t0 - check, ... Header-only: the run's stage log (bubble_study.cpp) and the report
 // (scenarios/cli/report.cpp, part of the CLI executable) judge a window by the same test.
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 
 namespace fb::fluidized {
@@ -32,5 +34,25 @@ struct SteadyCriterion {
     return std::isfinite(dp_change) && std::abs(dp_change) <= c.dp &&
            std::abs(height_change) <= c.height;
 }
+
+// The "steady_windows consecutive windows" rule: fed whether each window holds, in time order,
+// it says whether the windows so far end in a run of at least that many holding windows. The
+// stage log (the windows before t0) and the report (every window of the series) both count with
+// it.
+class SteadyRun {
+public:
+    explicit SteadyRun(const SteadyCriterion& c) noexcept
+        : need_(static_cast<std::size_t>(std::max(c.windows, 1))) {}
+    // Adds the next window; true when it ends the first `windows` of a run of holding windows.
+    bool add(bool window_holds) noexcept {
+        run_ = window_holds ? run_ + 1 : 0;
+        return run_ == need_;
+    }
+    [[nodiscard]] bool steady() const noexcept { return run_ >= need_; }
+
+private:
+    std::size_t need_;
+    std::size_t run_ = 0; // holding windows in a row, up to the last one added
+};
 
 } // namespace fb::fluidized

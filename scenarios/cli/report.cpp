@@ -337,17 +337,14 @@ bool holds(const FluidizationWindow& w, const SteadyCriterion& c) {
 
 Steadiness steadiness(const std::vector<FluidizationWindow>& windows, const SteadyCriterion& c) {
     Steadiness r;
-    const std::size_t need = static_cast<std::size_t>(std::max(c.windows, 1));
-    std::size_t run = 0; // holding windows in a row, up to the current one
-    for (std::size_t k = 0; k < windows.size(); ++k) {
-        run = holds(windows[k], c) ? run + 1 : 0;
-        if (run == need) {
+    fluidized::SteadyRun run(c);
+    for (const FluidizationWindow& w : windows)
+        if (run.add(holds(w, c))) { // the first `c.windows` of a run of holding windows
             if (!std::isfinite(r.first))
-                r.first = windows[k].t_end;
-            r.since = windows[k].t_end; // the first `need` of this run
+                r.first = w.t_end;
+            r.since = w.t_end;
         }
-    }
-    r.at_t0 = run >= need;
+    r.at_t0 = run.steady();
     if (!r.at_t0)
         r.since = std::numeric_limits<double>::quiet_NaN();
     return r;

@@ -256,4 +256,17 @@ TEST_CASE("steadiness criterion: the first run of holding windows, and the run t
     CHECK(s1.first == 0.10);
     CHECK(s1.since == 0.25);
     CHECK(std::isnan(cli::steadiness({}, c).first));
+    // The stage log's use (bubble_study.cpp): its steady_windows windows before t0, oldest first,
+    // steady only when every one holds.
+    fluidized::SteadyRun log3(cli::SteadyCriterion{0.003, 0.002, 3});
+    CHECK_FALSE(log3.add(true));
+    CHECK_FALSE(log3.add(true));
+    CHECK(log3.add(true));
+    CHECK(log3.steady());
+    fluidized::SteadyRun broken(cli::SteadyCriterion{0.003, 0.002, 3});
+    for (const bool h : {true, false, true})
+        broken.add(h);
+    CHECK_FALSE(broken.steady());
+    fluidized::SteadyRun none(cli::SteadyCriterion{0.003, 0.002, 1});
+    CHECK_FALSE(none.steady()); // no window: not steady
 }
