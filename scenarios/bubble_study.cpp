@@ -90,8 +90,9 @@ std::vector<ParamSpec> case_params(const CaseDefaults& c) {
                    "superficial N2 velocity through the whole bottom (U_mf for B, U_mb for A)"),
         real_param("fluidize.time", 1.0, "s", 0, 100,
                    "background fluidization before the injection (fixed time, as in the paper)"),
-        real_param("fluidize.check_time", 0.1, "s", 1e-5, 100,
-                   "window over which the steadiness of dp and bed height is reported"),
+        real_param("fluidize.check_time", 0.05, "s", 1e-5, 100,
+                   "window over which the steadiness of dp and bed height is reported (0.05 s: "
+                   "the windows of the criterion VALIDATION.md states and its runs used)"),
         real_param("fluidize.steady_dp", 0.003, "-", 0, 1,
                    "steadiness criterion (stage log at t0, report): |relative change of dp| over "
                    "a window of fluidize.check_time at most this"),
