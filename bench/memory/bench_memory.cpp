@@ -11,15 +11,14 @@
 //              bed); "warm": straight after the same pass.
 // Each figure is the median of `repeats` timed passes.
 //   bench_memory [particles = 279000] [repeats = 11]
-#include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
-
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <vector>
 
 namespace {
@@ -43,10 +42,12 @@ void parallel(std::size_t n, std::size_t grain, F&& f) {
 
 struct Columns {
     std::array<std::vector<double>, 15> c; // x, v, w (written), then F, T (read only)
+
     explicit Columns(std::size_t n) {
         for (auto& v : c)
             v.assign(n, 1e-3);
     }
+
     void kick_drift(std::size_t grain) {
         const std::size_t n = c[0].size();
         parallel(n, grain, [&](std::size_t b, std::size_t e) {
@@ -78,9 +79,8 @@ int main(int argc, char** argv) {
     auto seconds = [](Clock::time_point t0) {
         return std::chrono::duration<double>(Clock::now() - t0).count();
     };
-    std::printf("particles %zu, %d repeats; GB/s (1e9 bytes per second), medians\n",
-                particles,
-                repeats);
+    std::printf(
+        "particles %zu, %d repeats; GB/s (1e9 bytes per second), medians\n", particles, repeats);
     std::printf("threads  triad   kick-drift by task size: cold / warm\n");
     std::printf("                 grain 2048      grain 16384     one task per thread\n");
     for (int threads : {1, 2}) {
