@@ -13,6 +13,15 @@ namespace fb {
 
 inline constexpr std::size_t default_grain = 2048;
 
+// At least this many particles per task for a pass that streams several particle columns
+// (the kick-drift, the kicks, the contact pass's second pass): on a bed whose columns
+// come from memory (the 279 000-particle A bed) the hardware prefetchers need long runs, and in
+// tasks of default_grain such a pass ran at 0.70-0.87 of the bandwidth one task per thread gets
+// (bench/memory/bench_memory; bench/README.md, session 32). Element-wise passes only: the
+// results do not depend on the task size. (Not the drag: its loop gathers from the cells, and
+// in tasks of this size it was slower in each of 4 pairs on the coupled A bed, by 1-19 %.)
+inline constexpr std::size_t stream_grain = 16384;
+
 // fn(begin, end) over [0, n).
 template <class Fn>
 void parallel_for_blocks(std::size_t n, Fn&& fn, std::size_t grain = default_grain) {

@@ -368,10 +368,7 @@ public:
         const Acc all = merge_acc(even, phase(1));
         static_cast<ContactStats&>(stats) = all.pairs;
         static_cast<ContactStats&>(wall_stats) = all.walls;
-        // Long runs of rows per task: the pass streams the lines and six columns, from memory on
-        // the 279 000-particle A bed, where the prefetchers need long runs (kick_grain,
-        // velocity_verlet.hpp).
-        parallel_for_blocks(n, partners, 16384);
+        parallel_for_blocks(n, partners, stream_grain); // the lines and six columns
     }
 
 private:

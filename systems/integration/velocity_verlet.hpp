@@ -84,12 +84,6 @@ public:
     using writes = Writes<particle::Position, particle::Velocity, particle::AngularVelocity, LastDrift,
                           PendingKick>;
 
-    // Particles per task at least: each of the passes below streams five to seven columns, and
-    // on a bed whose columns come from memory (the 279 000-particle A bed) the hardware
-    // prefetchers need long runs to keep up. With default_grain (2 048) the kick-drift took
-    // 1.2-1.5x as long there; in pieces of 1 024 per pass, 1.4x (bench/README.md, session 32).
-    static constexpr std::size_t kick_grain = 16384;
-
     template <class V>
     void run(const StepContext& ctx, V& v) {
         const double dt = ctx.dt;
@@ -110,6 +104,9 @@ public:
         auto x = v.template get<particle::Position>();
         Kick<V, Fs...> kk(v, dt);
         // The largest |v|^2 of the drift, per thread (max_keeping_nan: any order gives the same).
+        // Tasks of stream_grain particles at least, each pass over the whole task: in pieces of
+        // 1 024 particles per pass, so the drift and the maximum would find the kick's velocities
+        // in L1, the kick-drift took 1.4x as long (the prefetchers restart; session 32).
         tbb::enumerable_thread_specific<double> vmax2(0.0);
         parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
             kk(b, e, halves);
@@ -142,7 +139,7 @@ public:
                 m = q > m ? q : m;
             if (nan)
                 m = std::numeric_limits<double>::quiet_NaN();
-        }, kick_grain);
+        }, stream_grain);
         double m = 0.0;
         for (const double q : vmax2)
             m = max_keeping_nan(m, q);
@@ -205,7 +202,7 @@ public:
     static void kick(V& v, double dt) {
         Kick<V, Gs...> kk(v, dt);
         parallel_for_blocks(
-            kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); }, kick_grain);
+            kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); }, stream_grain);
     }
 };
 
@@ -234,7 +231,7 @@ public:
                 parallel_for_blocks(
                     kk.u.size(),
                     [&](std::size_t b, std::size_t e) { kk(b, e, 1); },
-                    Pair::kick_grain);
+                    stream_grain);
             };
             return;
         }
