@@ -5,6 +5,7 @@
 // summation tree independently of the thread count.
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 #include <tbb/parallel_reduce.h>
 
 #include <cstddef>
@@ -31,6 +32,25 @@ void parallel_for_blocks(std::size_t n, Fn&& fn, std::size_t grain = default_gra
     }
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) { fn(r.begin(), r.end()); });
+}
+
+// fn(begin, end) over [0, n) for the kick-drift and the kicks: one contiguous piece per thread,
+// the same piece for the same thread each step (tbb::static_partitioner), in pieces of
+// stream_grain at least. Each prefetch stream runs the whole piece; bench_memory's kick-drift
+// pattern on 279 000 particles, 2 threads, ran at 72.7 GB/s warm against 60.9 in tasks of
+// stream_grain. Measured (session 33, paired, 2 threads): kick-drift 1.14x faster on the
+// 279 000-particle A bed (1.16x on 1 thread), 1.07x on the B bed; the whole step 1.00-1.02x.
+// Not the contact pass's second pass: with it the contact time was 0.96x on the B bed (6 pairs).
+// Element-wise passes only, as for stream_grain: the split does not change a result.
+template <class Fn>
+void parallel_for_stream(std::size_t n, Fn&& fn) {
+    if (n <= stream_grain) {
+        fn(std::size_t{0}, n);
+        return;
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, stream_grain),
+                      [&](const tbb::blocked_range<std::size_t>& r) { fn(r.begin(), r.end()); },
+                      tbb::static_partitioner{});
 }
 
 // max(m, q) that keeps a NaN: once either is NaN the result is (q > m is false for a NaN m, so

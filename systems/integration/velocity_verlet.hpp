@@ -104,11 +104,11 @@ public:
         auto x = v.template get<particle::Position>();
         Kick<V, Fs...> kk(v, dt);
         // The largest |v|^2 of the drift, per thread (max_keeping_nan: any order gives the same).
-        // Tasks of stream_grain particles at least, each pass over the whole task: in pieces of
+        // One piece per thread (parallel_for_stream), each pass over the whole piece: in pieces of
         // 1 024 particles per pass, so the drift and the maximum would find the kick's velocities
         // in L1, the kick-drift took 1.4x as long (the prefetchers restart; session 32).
         tbb::enumerable_thread_specific<double> vmax2(0.0);
-        parallel_for_blocks(x.size(), [&](std::size_t b, std::size_t e) {
+        parallel_for_stream(x.size(), [&](std::size_t b, std::size_t e) {
             kk(b, e, halves);
             for (int k = 0; k < 3; ++k) {
                 double* xk = x.comp(k);
@@ -139,7 +139,7 @@ public:
                 m = q > m ? q : m;
             if (nan)
                 m = std::numeric_limits<double>::quiet_NaN();
-        }, stream_grain);
+        });
         double m = 0.0;
         for (const double q : vmax2)
             m = max_keeping_nan(m, q);
@@ -201,8 +201,7 @@ public:
     template <class V, class... Gs>
     static void kick(V& v, double dt) {
         Kick<V, Gs...> kk(v, dt);
-        parallel_for_blocks(
-            kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); }, stream_grain);
+        parallel_for_stream(kk.u.size(), [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
     }
 };
 
@@ -228,10 +227,8 @@ public:
             auto& pending = v.template get<PendingKick>();
             pending.dt = ctx.dt;
             pending.apply = [kk = typename Pair::template Kick<V, Fs...>(v, ctx.dt)] {
-                parallel_for_blocks(
-                    kk.u.size(),
-                    [&](std::size_t b, std::size_t e) { kk(b, e, 1); },
-                    stream_grain);
+                parallel_for_stream(kk.u.size(),
+                                    [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
             };
             return;
         }
