@@ -666,10 +666,12 @@ FB_AVX512 ContactStats lsd_walls_avx512(const WallArrays& in,
             cnt = 0;
         }
         // The springs and masses are read by this loop alone, so they come from memory: fetch
-        // those of the walls a particle ahead touches now (most contacts last many steps).
+        // those of the walls a particle ahead can reach (near_walls, read in order: most of
+        // them it touches, and a contact lasts many steps), and its contact bits.
         if (q + wall_ahead < end) {
             const std::size_t ia = near[q + wall_ahead];
-            for (unsigned bits_a = a.mask[ia]; bits_a != 0; bits_a &= bits_a - 1) {
+            _mm_prefetch(reinterpret_cast<const char*>(a.mask + ia), _MM_HINT_T0);
+            for (unsigned bits_a = near_walls[q + wall_ahead]; bits_a != 0; bits_a &= bits_a - 1) {
                 const int w = std::countr_zero(bits_a);
                 _mm_prefetch(reinterpret_cast<const char*>(a.spring[3 * w] + ia), _MM_HINT_T0);
                 _mm_prefetch(reinterpret_cast<const char*>(a.spring[3 * w + 1] + ia), _MM_HINT_T0);
