@@ -384,9 +384,9 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
             // them; none measured when the run started after t0 - check (restart, cache).
             std::string change = "change: not measured (this run started after t0 - "
                                  "fluidize.check_time)";
-            // Their changes: all of them measured, or no verdict.
+            // Whether each holds: all of them measured, or no verdict.
             const std::size_t nw = st->dp.size() - 1;
-            std::vector<double> dp_ch(nw), h_ch(nw);
+            std::vector<char> hold(nw, 0);
             bool measured = true;
             for (std::size_t k = 1; k <= nw; ++k) {
                 const double dp_a = st->dp[k], h_a = st->h[k];
@@ -394,20 +394,21 @@ std::unique_ptr<Simulation> build_case(const CaseDefaults& c, const ParamSet& p)
                 measured = std::isfinite(dp_a) && std::isfinite(dp_b);
                 if (!measured)
                     break;
-                dp_ch[k - 1] = fluidized::dp_change(dp_a, dp_b, wa);
-                h_ch[k - 1] = (h_b - h_a) / h_a;
+                const double dp_change = fluidized::dp_change(dp_a, dp_b, wa);
+                const double h_change = (h_b - h_a) / h_a;
+                hold[k - 1] = fluidized::holds(dp_change, h_change, crit) ? 1 : 0;
                 if (k == 1)
                     change = fmt::format("change over the last {:.4f} s: dp {}, height {:+.2f} %",
                                          check,
-                                         std::isfinite(dp_ch[0])
-                                             ? fmt::format("{:+.2f} %", 100 * dp_ch[0])
+                                         std::isfinite(dp_change)
+                                             ? fmt::format("{:+.2f} %", 100 * dp_change)
                                              : std::string("n/a (below W/A / 2 at its start)"),
-                                         100 * h_ch[0]);
+                                         100 * h_change);
             }
             // Counted oldest first, as the report counts every window of the series.
             fluidized::SteadyRun run(crit);
             for (std::size_t k = nw; measured && k >= 1; --k)
-                run.add(fluidized::holds(dp_ch[k - 1], h_ch[k - 1], crit));
+                run.add(hold[k - 1] != 0);
             const bool steady = run.steady();
             const std::string rule =
                 fmt::format("dp within {:.2f} %, height within {:.2f} % over {} window(s) of "

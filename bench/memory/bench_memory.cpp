@@ -5,20 +5,21 @@
 //              the write-allocate read of c that the figure does not count: STREAM's convention)
 //   kick-drift the integrator's pattern over n particles: 15 columns read (x, v, w, F, T), 9 of
 //              them written back (x, v, w): 120 B read and 72 B written per particle, in tasks
-//              of at least 16 384 particles as VerletKickDrift runs them. "cold": straight
+//              of default_grain, of stream_grain (parallel_for_blocks) and one piece per
+//              thread (parallel_for_stream, as VerletKickDrift runs it). "cold": straight
 //              after the triad, which streamed 768 MB through the caches (as the contact pass
 //              streams its list and lines between two kick-drifts on the 279 000-particle A
 //              bed); "warm": straight after the same pass.
 // Each figure is the median of `repeats` timed passes.
 //   bench_memory [particles = 279000] [repeats = 11]
+#include "engine/parallel.hpp"
+
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
-#include <tbb/partitioner.h>
 #include <vector>
 
 namespace {
@@ -30,14 +31,13 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-// grain 0: one task per thread (tbb::static_partitioner); else tasks of at least `grain`.
+// grain 0: one piece per thread (the engine's parallel_for_stream); else tasks of `grain`.
 template <class F>
 void parallel(std::size_t n, std::size_t grain, F&& f) {
-    auto body = [&](const tbb::blocked_range<std::size_t>& r) { f(r.begin(), r.end()); };
     if (grain == 0)
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), body, tbb::static_partitioner{});
+        fb::parallel_for_stream(n, f);
     else
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain), body);
+        fb::parallel_for_blocks(n, f, grain);
 }
 
 struct Columns {
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
                                static_cast<std::size_t>(threads));
         std::vector<double> triad;
         std::vector<std::vector<double>> cold(3), warm(3);
-        const std::size_t grains[3] = {2048, 16384, 0};
+        const std::size_t grains[3] = {fb::default_grain, fb::stream_grain, 0};
         for (int r = 0; r < repeats; ++r)
             for (int g = 0; g < 3; ++g) {
                 auto t0 = Clock::now();
