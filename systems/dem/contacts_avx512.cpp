@@ -100,6 +100,32 @@ FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
 }
 
+// The partners' values by eight scalar loads instead of VGATHERDPD: on this machine (AMD EPYC,
+// Zen 4) the gathers of the partners' positions, velocities and spins held ~40 % of the samples
+// of both stages, and the loads, two to a 128-bit half, then three inserts, made the whole step
+// 1.065x faster on the A bed and 1.10x on the B bed (session 34). The indices are spilled once
+// per eight entries and serve every column of them. Lanes off m read index 0 (every caller
+// zeroes them) and return +0.0, as the masked gather did.
+struct Idx8 {
+    alignas(32) std::uint32_t k[lanes];
+};
+
+FB_AVX512_INLINE Idx8 spill(__m256i idx) {
+    Idx8 r;
+    _mm256_store_si256(reinterpret_cast<__m256i*>(r.k), idx);
+    return r;
+}
+
+FB_AVX512_INLINE __m512d gather(__mmask8 m, const Idx8& ix, const double* base) {
+    const __m128d p0 = _mm_loadh_pd(_mm_load_sd(base + ix.k[0]), base + ix.k[1]);
+    const __m128d p1 = _mm_loadh_pd(_mm_load_sd(base + ix.k[2]), base + ix.k[3]);
+    const __m128d p2 = _mm_loadh_pd(_mm_load_sd(base + ix.k[4]), base + ix.k[5]);
+    const __m128d p3 = _mm_loadh_pd(_mm_load_sd(base + ix.k[6]), base + ix.k[7]);
+    const __m256d lo = _mm256_insertf128_pd(_mm256_castpd128_pd256(p0), p1, 1);
+    const __m256d hi = _mm256_insertf128_pd(_mm256_castpd128_pd256(p2), p3, 1);
+    return _mm512_maskz_mov_pd(m, _mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1));
+}
+
 // LinearSpringDashpot::evaluate on eight lanes, operation for operation, for the lanes of m:
 // in n (unit normal), v (v_rel), delta, m_ab, mu_f (per lane: a frictionless wall has 0) and the
 // stored spring s; out the new spring s, the tangential force ft and f_n (force = ft - f_n n).
@@ -229,7 +255,7 @@ FB_AVX512_STAGE void evaluate(
     __m512d max_delta = _mm512_set1_pd(-std::numeric_limits<double>::infinity());
     for (int k = 0; k < n; k += lanes) {
         const __mmask8 m = n - k >= lanes ? __mmask8(0xff) : __mmask8((1u << (n - k)) - 1);
-        const __m256i jv = _mm256_maskz_loadu_epi32(m, c.j + k);
+        const Idx8 jv = spill(_mm256_maskz_loadu_epi32(m, c.j + k));
         const __m512d dx0 = _mm512_maskz_loadu_pd(m, c.dx0 + k);
         const __m512d dx1 = _mm512_maskz_loadu_pd(m, c.dx1 + k);
         const __m512d dx2 = _mm512_maskz_loadu_pd(m, c.dx2 + k);
@@ -438,6 +464,14 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
                 reinterpret_cast<const char*>(a.spring + 3 * std::size_t{e + ahead_entries});
             _mm_prefetch(sp, _MM_HINT_T0);
             _mm_prefetch(sp + 95, _MM_HINT_T0);
+            // And the list's other per-entry streams: the partner indices, the owners and the
+            // touching flags. In order, yet the hardware did not keep up with them beside the
+            // springs (the load of the indices held 12 % of this loop's samples): asked for
+            // here, the whole step went 1.05x faster on the A bed, 1.02x on the B bed (session 34).
+            const std::uint32_t f = e + ahead_entries;
+            _mm_prefetch(reinterpret_cast<const char*>(a.neighbor + f), _MM_HINT_T0);
+            _mm_prefetch(reinterpret_cast<const char*>(a.row_of + f), _MM_HINT_T0);
+            _mm_prefetch(reinterpret_cast<const char*>(a.touching + f), _MM_HINT_T0);
         }
         const std::uint32_t left = e_last - e;
         const __mmask8 m = left >= lanes ? __mmask8(0xff) : __mmask8((1u << left) - 1);
@@ -456,10 +490,11 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
                       xi2 = owner_values(own, m, a.x2);
         const __m512d ri = Uniform ? r_all : _mm512_mul_pd(half, owner_values(own, m, a.dia));
         const __m256i jv = _mm256_maskz_loadu_epi32(m, a.neighbor + e);
-        const __m512d dx0 = _mm512_sub_pd(gather(m, jv, a.x0), xi0); // x_j - x_i
-        const __m512d dx1 = _mm512_sub_pd(gather(m, jv, a.x1), xi1);
-        const __m512d dx2 = _mm512_sub_pd(gather(m, jv, a.x2), xi2);
-        const __m512d rj = Uniform ? r_all : _mm512_mul_pd(half, gather(m, jv, a.dia));
+        const Idx8 jx = spill(jv);
+        const __m512d dx0 = _mm512_sub_pd(gather(m, jx, a.x0), xi0); // x_j - x_i
+        const __m512d dx1 = _mm512_sub_pd(gather(m, jx, a.x1), xi1);
+        const __m512d dx2 = _mm512_sub_pd(gather(m, jx, a.x2), xi2);
+        const __m512d rj = Uniform ? r_all : _mm512_mul_pd(half, gather(m, jx, a.dia));
         const __m512d rsum = _mm512_add_pd(ri, rj);
         const __m512d d2 = dot(dx0, dx1, dx2, dx0, dx1, dx2);
         // touching = !(d2 >= rsum^2 || d2 == 0), NaN counted as touching like the scalar test
