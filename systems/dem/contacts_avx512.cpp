@@ -503,12 +503,16 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
             & _mm512_cmp_pd_mask(d2, zero, _CMP_NEQ_UQ);
         const __m128i was = _mm_maskz_loadu_epi8(m, a.touching + e);
         unsigned ended = unsigned(_mm_test_epi8_mask(was, was)) & unsigned(m) & ~unsigned(touch);
-        while (ended) { // the contact ended: its spring resets (rare)
-            const std::uint32_t q = e + std::uint32_t(std::countr_zero(ended));
+        while (ended) { // the contact ended: its spring resets
+            const int k = std::countr_zero(ended);
+            const std::uint32_t q = e + std::uint32_t(k);
             ended &= ended - 1;
             a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
                 a.spring[3 * std::size_t{q} + 2] = 0.0f;
-            if (a.slot[q] != NeighborList::no_slot)
+            // Only a pair past direct_end has a crossing slot (accumulate() relies on the same):
+            // the slot index, a load from a row nothing else reads, only for those. In the bed at
+            // rest contacts at the edge of touching end every step, and that load missed.
+            if (jx.k[k] >= direct_end && a.slot[q] != NeighborList::no_slot)
                 std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
                           a.crossing + 6 * std::size_t{a.slot[q]} + 6,
                           0.0);
