@@ -100,10 +100,11 @@ FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
     return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
 }
 
-// The partners' values by eight scalar loads instead of VGATHERDPD: on this machine (AMD EPYC,
-// Zen 4) the gathers of the partners' positions, velocities and spins held ~40 % of the samples
-// of both stages, and the loads, two to a 128-bit half, then three inserts, made the whole step
-// 1.065x faster on the A bed and 1.10x on the B bed (session 34). The indices are spilled once
+// The partners' values by eight scalar loads instead of VGATHERDPD: on this machine kind (2 cores
+// of an AMD EPYC, 48 KiB L1D and 1 MiB L2 per core) the gathers of the partners' positions,
+// velocities and spins held ~40 % of the samples of both stages, and the loads, two to a 128-bit
+// half, then three inserts, made the whole step 1.065x faster on the A bed and 1.10x on the B bed
+// (session 34). The indices are spilled once
 // per eight entries and serve every column of them. Lanes off m read index 0 (every caller
 // zeroes them) and return +0.0, as the masked gather did.
 struct Idx8 {
