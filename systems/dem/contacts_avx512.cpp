@@ -96,17 +96,13 @@ dot(__m512d a0, __m512d a1, __m512d a2, __m512d b0, __m512d b1, __m512d b2) {
     return add(add(mul(a0, b0), mul(a1, b1)), mul(a2, b2)); // a.x*b.x + a.y*b.y + a.z*b.z
 }
 
-FB_AVX512_INLINE __m512d gather(__mmask8 m, __m256i idx, const double* base) {
-    return _mm512_mask_i32gather_pd(_mm512_setzero_pd(), m, idx, base, 8);
-}
-
-// The partners' values by eight scalar loads instead of VGATHERDPD: on this machine kind (2 cores
-// of an AMD EPYC, 48 KiB L1D and 1 MiB L2 per core) the gathers of the partners' positions,
-// velocities and spins held ~40 % of the samples of both stages, and the loads, two to a 128-bit
-// half, then three inserts, made the whole step 1.065x faster on the A bed and 1.10x on the B bed
-// (session 34). The indices are spilled once
-// per eight entries and serve every column of them. Lanes off m read index 0 (every caller
-// zeroes them) and return +0.0, as the masked gather did.
+// Gathers by eight scalar loads instead of VGATHERDPD: on this machine kind (2 cores of an AMD
+// EPYC, 48 KiB L1D and 1 MiB L2 per core) the gathers of the partners' positions, velocities and
+// spins held ~40 % of the samples of both stages, and the loads, two to a 128-bit half, then
+// three inserts, made the whole step 1.065x faster on the A bed and 1.10x on the B bed (session
+// 34). The indices are spilled once per eight entries and serve every column of them. Lanes off
+// m must hold a valid index (every caller gives them 0 or the row's owner) and return +0.0, as
+// the masked gather did.
 struct Idx8 {
     alignas(32) std::uint32_t k[lanes];
 };
@@ -421,7 +417,7 @@ struct Owners {
 
 FB_AVX512_INLINE __m512d owner_values(const Owners& o, __mmask8 m, const double* base) {
     if (o.wide)
-        return gather(m, o.index, base);
+        return gather(m, spill(o.index), base);
     return _mm512_permutexvar_pd(o.r, _mm512_maskz_loadu_pd(o.rows, base + o.i0));
 }
 
