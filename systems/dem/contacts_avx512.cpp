@@ -506,10 +506,11 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
             ended &= ended - 1;
             a.spring[3 * std::size_t{q}] = a.spring[3 * std::size_t{q} + 1] =
                 a.spring[3 * std::size_t{q} + 2] = 0.0f;
-            // Only a pair past direct_end has a crossing slot (accumulate() relies on the same):
-            // the slot index, a load from a row nothing else reads, only for those. In the bed at
-            // rest contacts at the edge of touching end every step, and that load missed.
-            if (jx.k[k] >= direct_end && a.slot[q] != NeighborList::no_slot)
+            // A pair past direct_end, and only such a pair, has a crossing slot (accumulate()
+            // writes it on the same test): the slot index, a load from a row nothing else reads,
+            // only for those. In the bed at rest contacts at the edge of touching end every step,
+            // and testing the index of every one of them missed.
+            if (jx.k[k] >= direct_end)
                 std::fill(a.crossing + 6 * std::size_t{a.slot[q]},
                           a.crossing + 6 * std::size_t{a.slot[q]} + 6,
                           0.0);
