@@ -43,11 +43,24 @@ template <class T>
 concept Declarable = FieldTag<T> || ResourceTag<T>;
 
 // Shorthand for declaring a field tag: FB_ macros are avoided by using small base templates.
-template <class T, int Rank, EntityKind Kind>
+// Stride 1 stores each component as an array of its own (structure of arrays); Stride S >= Rank
+// stores the Rank components of an entity together, S values per entity (engine/column.hpp).
+template <class T, int Rank, EntityKind Kind, int Stride = 1>
 struct FieldOf {
     using value_type = T;
     static constexpr int rank = Rank;
+    static constexpr int stride = Stride;
     static constexpr EntityKind entity = Kind;
+    static_assert(Stride == 1 || Stride >= Rank);
 };
+
+// A field's layout; a tag not built on FieldOf is structure of arrays.
+template <class F>
+inline constexpr int field_stride_v = [] {
+    if constexpr (requires { F::stride; })
+        return int{F::stride};
+    else
+        return 1;
+}();
 
 } // namespace fb

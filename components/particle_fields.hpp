@@ -18,10 +18,13 @@ struct InvMass         : FieldOf<double, 1, K::particle> { static constexpr std:
 struct InvInertia      : FieldOf<double, 1, K::particle> { static constexpr std::string_view name = "inv_inertia"; };            // [1/(kg m^2)], sphere I = m d^2/10
 struct Material        : FieldOf<std::uint8_t, 1, K::particle> { static constexpr std::string_view name = "material"; };         // index into the material table
 // One accumulator per force producer, so producers can run side by side; the integrator sums them.
-// The contact columns hold the particle pairs and the walls (checkpoint format 1 had the walls in
-// columns of their own, wall_force and wall_torque: engine/checkpoint.hpp).
-struct ContactForce    : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "contact_force"; };          // [N]
-struct ContactTorque   : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "contact_torque"; };         // [N m]
+// A *load* (rank 6, named <x>_load) is a producer's force and torque together: F x y z [N], then
+// T x y z [N m]. The contact load holds the particle pairs and the walls; it is interleaved, one
+// 64-byte line per particle (6 values and 2 of padding), because the contact loop sums each
+// contact into it as one vector and the integrator reads it as it is (particle_contacts.hpp).
+// (Checkpoint formats 1 and 2 had the contact force and torque in columns of their own:
+// engine/checkpoint.hpp.)
+struct ContactLoad     : FieldOf<double, 6, K::particle, 8> { static constexpr std::string_view name = "contact_load"; };        // [N], [N m]
 struct DragForce       : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "drag_force"; };             // [N]
 struct PressureForce   : FieldOf<double, 3, K::particle> { static constexpr std::string_view name = "pressure_force"; };         // [N]
 // clang-format on

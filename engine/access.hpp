@@ -1,8 +1,8 @@
 #pragma once
 // What a system touches, and how. Declared as type lists on the system:
 //   using reads      = Reads<particle::Position, Domain>;
-//   using writes     = Writes<particle::ContactForce>;      // read-modify-write
-//   using overwrites = Overwrites<particle::DragForce>;     // old value is dead (poisoned in debug)
+//   using writes     = Writes<particle::Velocity>;      // read-modify-write
+//   using overwrites = Overwrites<particle::DragForce>; // old value is dead (poisoned in debug)
 // The scheduler turns these into dependency edges; the View exposes exactly these fields.
 #include "components/field.hpp"
 #include "engine/resource_id.hpp"

@@ -2,6 +2,7 @@
 
 #include "engine/errors.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -120,22 +121,37 @@ std::vector<char> read_verified(const std::string& path) {
     return b;
 }
 
-// Format 1 to 2: column `into` (3 doubles per entity) += part (its 3 components one after the
-// other), where the set has it and the file had the part.
-void add_into(EntitySet& s, std::string_view into, const std::vector<double>& part) {
+ColumnBase* find_column(EntitySet& s, std::string_view name) {
     ColumnBase* a = nullptr;
     s.for_each_column([&](ColumnBase& c) {
-        if (c.name() == into)
+        if (c.name() == name)
             a = &c;
     });
-    if (part.empty() || !a || a->rank() != 3 || a->value_bytes() != sizeof(double))
-        return;
-    for (int k = 0; k < 3; ++k) {
-        auto* x = static_cast<double*>(a->data(k));
-        const double* y = part.data() + static_cast<std::size_t>(k) * a->size();
-        for (std::size_t i = 0; i < a->size(); ++i)
-            x[i] += y[i];
-    }
+    return a;
+}
+
+// Columns of older formats that this build keeps inside another column (checkpoint.hpp): the
+// file's 3-vector goes into components first..first+2 of `into`; `add` sums it into what is there
+// (format 1's wall columns, after the contact columns were read).
+struct Legacy {
+    std::string_view name, into;
+    int first;
+    bool add;
+    std::uint32_t before; // files of versions below this one have it
+};
+
+constexpr Legacy legacy_columns[] = {
+    {"contact_force", "contact_load", 0, false, 3},
+    {"contact_torque", "contact_load", 3, false, 3},
+    {"wall_force", "contact_load", 0, true, 2},
+    {"wall_torque", "contact_load", 3, true, 2},
+};
+
+const Legacy* legacy_column(std::uint32_t version, std::string_view name) {
+    for (const auto& l : legacy_columns)
+        if (version < l.before && l.name == name)
+            return &l;
+    return nullptr;
 }
 
 CheckpointHeader parse_header(Reader& r) {
@@ -171,8 +187,12 @@ void write_checkpoint(const std::string& path, World& world, const CheckpointHea
             w.str(c.name());
             w.pod(static_cast<std::uint32_t>(c.rank()));
             w.pod(static_cast<std::uint32_t>(c.value_bytes()));
-            for (int comp = 0; comp < c.rank(); ++comp)
-                w.raw(c.data(comp), c.size() * c.value_bytes());
+            // One component after the other, as contiguous arrays, whatever the layout in memory.
+            std::vector<char> comp_buf(c.size() * c.value_bytes());
+            for (int comp = 0; comp < c.rank(); ++comp) {
+                c.copy_out(comp, comp_buf.data());
+                w.raw(comp_buf.data(), comp_buf.size());
+            }
         });
     }
     std::uint32_t nres = 0;
@@ -227,43 +247,75 @@ CheckpointHeader read_checkpoint(const std::string& path, World& world) {
         EntitySet& s = world.set(kind);
         const auto n = r.pod<std::uint64_t>();
         const auto ncol = r.pod<std::uint32_t>();
-        // Format 1 kept the particles' wall contacts in columns of their own (checkpoint.hpp).
-        const bool v1_walls = h.version < 2 && kind == EntityKind::particle;
-        std::vector<double> wall_force, wall_torque;
+
+        // Older formats kept some particle columns apart (checkpoint.hpp): read aside, then
+        // placed in the column that holds them now, the format-1 wall columns added last.
+        struct Part {
+            const Legacy* l;
+            std::vector<double> v;
+        };
+
+        std::vector<Part> parts;
         std::uint32_t have = 0;
         s.for_each_column([&](ColumnBase&) { ++have; });
         s.resize(n);
         std::uint32_t matched = 0;
+        std::vector<std::string_view> matched_into;
         for (std::uint32_t c = 0; c < ncol; ++c) {
             const std::string name = r.str();
             const auto rank = r.pod<std::uint32_t>();
             const auto bytes = r.pod<std::uint32_t>();
-            ColumnBase* col = nullptr;
-            s.for_each_column([&](ColumnBase& cc) {
-                if (cc.name() == name)
-                    col = &cc;
-            });
-            if (!col && v1_walls && (name == "wall_force" || name == "wall_torque") && rank == 3 &&
-                bytes == sizeof(double)) {
-                auto& into = name == "wall_force" ? wall_force : wall_torque;
-                into.resize(3 * n);
-                r.raw(into.data(), 3 * n * bytes);
-                continue;
+            ColumnBase* col = find_column(s, name);
+            const Legacy* l =
+                kind == EntityKind::particle && !col ? legacy_column(h.version, name) : nullptr;
+            if (l && rank == 3 && bytes == sizeof(double)) {
+                ColumnBase* into = find_column(s, l->into);
+                if (into && into->rank() >= l->first + 3 && into->value_bytes() == sizeof(double)) {
+                    Part p{l, std::vector<double>(3 * n)};
+                    r.raw(p.v.data(), 3 * n * bytes);
+                    parts.push_back(std::move(p));
+                    if (!l->add
+                        && std::find(matched_into.begin(), matched_into.end(), l->into)
+                               == matched_into.end()) {
+                        matched_into.push_back(l->into);
+                        ++matched;
+                    }
+                    continue;
+                }
             }
             if (!col || col->rank() != static_cast<int>(rank) || col->value_bytes() != bytes)
                 throw CheckpointError("checkpoint '" + path + "': field '" + name +
                                       "' does not match this scenario's fields");
             ++matched;
-            for (std::uint32_t comp = 0; comp < rank; ++comp)
-                r.raw(col->data(static_cast<int>(comp)), n * bytes);
+            std::vector<char> comp_buf(n * bytes);
+            for (std::uint32_t comp = 0; comp < rank; ++comp) {
+                r.raw(comp_buf.data(), comp_buf.size());
+                col->copy_in(static_cast<int>(comp), comp_buf.data());
+            }
         }
         if (matched != have)
             throw CheckpointError("checkpoint '" + path + "': set '" +
                                   std::string(entity_kind_name(kind)) + "' has " +
                                   std::to_string(matched) + " of this scenario's " +
                                   std::to_string(have) + " fields");
-        add_into(s, "contact_force", wall_force);
-        add_into(s, "contact_torque", wall_torque);
+        for (const bool add : {false, true})
+            for (const Part& p : parts) {
+                if (p.l->add != add)
+                    continue;
+                ColumnBase* into = find_column(s, p.l->into);
+                std::vector<double> comp(n);
+                for (int q = 0; q < 3; ++q) {
+                    const double* y = p.v.data() + static_cast<std::size_t>(q) * n;
+                    if (add) {
+                        into->copy_out(p.l->first + q, comp.data());
+                        for (std::size_t i = 0; i < n; ++i)
+                            comp[i] += y[i];
+                        into->copy_in(p.l->first + q, comp.data());
+                    } else {
+                        into->copy_in(p.l->first + q, y);
+                    }
+                }
+            }
     }
     const auto nres = r.pod<std::uint32_t>();
     for (std::uint32_t i = 0; i < nres; ++i) {

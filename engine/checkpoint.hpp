@@ -6,6 +6,7 @@
 // Layout (little-endian):
 //   "FLBDCKPT" | u32 format version | str scenario | str params (TOML) | i64 step | f64 time
 //   u32 sets   { u8 kind | u64 size | u32 columns { str name | u32 rank | u32 bytes | data } }
+//              (data: component 0 of every entity, then component 1, ...)
 //   u32 resources { str name | u64 bytes | blob }
 //   u64 FNV-1a of everything above | "END."
 // Written to a temporary file, flushed to disk and renamed, so a crash never leaves a partial file
@@ -18,12 +19,14 @@
 
 namespace fb {
 
-// Version 2: particle::ContactForce / ContactTorque hold the wall contacts as well (the DEM
-// contact pass adds them in). Version 1 kept those in particle columns of their own, wall_force
-// and wall_torque; its files are still read: those two columns are added into the contact
-// columns (contact + wall per component, the sum the contact pass forms now), so a run continued
-// from one goes on bit for bit as the build that wrote it would have.
-inline constexpr std::uint32_t checkpoint_format_version = 2;
+// Version 3: the contact force and torque are one particle column, contact_load (6 components,
+// interleaved in memory; on file, as every column, one component after the other). Version 2
+// kept them in two, contact_force and contact_torque (the walls' included); version 1 kept the
+// wall contacts in columns of their own besides, wall_force and wall_torque. Both are still
+// read: the old columns go into the components of contact_load (format 1's walls added in, the
+// sum contact + wall per component that the contact pass forms), so a run continued from one
+// starts from the forces that build left.
+inline constexpr std::uint32_t checkpoint_format_version = 3;
 inline constexpr std::uint32_t checkpoint_oldest_readable_version = 1;
 
 struct CheckpointHeader {

@@ -45,8 +45,8 @@ public:
         if (id >= columns_.size())
             columns_.resize(id + 1);
         if (!columns_[id])
-            columns_[id] =
-                std::make_unique<Column<typename F::value_type>>(F::name, F::rank, size_);
+            columns_[id] = std::make_unique<Column<typename F::value_type>>(
+                F::name, F::rank, size_, field_stride_v<F>);
     }
 
     template <FieldTag F>
@@ -65,7 +65,7 @@ public:
     }
 
     template <FieldTag F>
-    [[nodiscard]] FieldSpan<typename F::value_type, F::rank> span() {
+    [[nodiscard]] FieldSpan<typename F::value_type, F::rank, field_stride_v<F>> span() {
         auto& c = column<F>();
         std::array<typename F::value_type*, F::rank> p;
         for (int k = 0; k < F::rank; ++k)
@@ -74,7 +74,7 @@ public:
     }
 
     template <FieldTag F>
-    [[nodiscard]] FieldSpan<const typename F::value_type, F::rank> cspan() {
+    [[nodiscard]] FieldSpan<const typename F::value_type, F::rank, field_stride_v<F>> cspan() {
         auto s = span<F>();
         std::array<const typename F::value_type*, F::rank> p;
         for (int k = 0; k < F::rank; ++k)

@@ -1,7 +1,8 @@
 #pragma once
 // A system's window on the world: exactly the fields and resources it declared.
 //   v.get<particle::Position>()   -> FieldSpan<const double, 3>   (declared in reads)
-//   v.get<particle::ContactForce>() -> FieldSpan<double, 3>       (declared in writes/overwrites)
+//   v.get<particle::DragForce>()  -> FieldSpan<double, 3>         (declared in writes/overwrites)
+//   v.get<particle::ContactLoad>() -> FieldSpan<double, 6, 8>     (an interleaved field)
 //   v.get<NeighborList>()         -> const NeighborList& / NeighborList&
 // Asking for anything undeclared is a compile error.
 #include "engine/access.hpp"

@@ -210,8 +210,8 @@ void prepare_bed(World& w, const ParamSet& p, const ParticleClass& c, const Grid
 template <class Law>
 Schedule particle_schedule(World& w, const dem::MaterialTable& mt, const drag::DragModel& drag,
                            int drag_interval, coupling::MappingScheme scheme) {
-    using F = ForceSum<particle::ContactForce, particle::DragForce, particle::PressureForce>;
-    using T = TorqueSum<particle::ContactTorque>;
+    using F = ForceSum<particle::ContactLoad, particle::DragForce, particle::PressureForce>;
+    using T = TorqueSum<particle::ContactLoad>;
     Schedule inner(w, "particles");
     dem::add_dem_step<Law, F, T>(inner, mt,
                                  [&](Schedule& s) { s.add<coupling::DragForces>(drag, drag_interval, scheme); });
@@ -377,8 +377,11 @@ std::size_t copy_particle_state(World& from, World& to) {
         if (it == target.end() || it->second->rank() != c.rank() ||
             it->second->value_bytes() != c.value_bytes())
             return;
-        for (int r = 0; r < c.rank(); ++r)
-            std::memcpy(it->second->data(r), c.data(r), a.size() * c.value_bytes());
+        std::vector<char> comp(a.size() * c.value_bytes());
+        for (int r = 0; r < c.rank(); ++r) {
+            c.copy_out(r, comp.data());
+            it->second->copy_in(r, comp.data());
+        }
         ++copied;
     });
     if (from.has<dem::ContactHistory>() && to.has<dem::ContactHistory>()) {

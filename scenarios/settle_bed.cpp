@@ -193,8 +193,8 @@ void import_lammps_bed(World& w, const dem::LammpsData& data) {
 
 template <class Law>
 void add_step_systems(Schedule& sch, const dem::MaterialTable& mt) {
-    using F = ForceSum<particle::ContactForce>;
-    using T = TorqueSum<particle::ContactTorque>;
+    using F = ForceSum<particle::ContactLoad>;
+    using T = TorqueSum<particle::ContactLoad>;
     dem::add_dem_step<Law, F, T>(sch, mt);
     sch.add<ParticleGuard>(100);
 }

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace fb {
@@ -25,26 +27,26 @@ T to_big(T v) {
     return v;
 }
 
-// Writes column c (any arithmetic type) as big-endian doubles or ints.
-void write_column(std::ofstream& out, ColumnBase& c, std::size_t n) {
-    const int rank = c.rank();
+// Writes components first..first + rank - 1 of column c (any arithmetic type) as big-endian
+// doubles or ints, under `name`.
+void write_part(
+    std::ofstream& out, ColumnBase& c, std::size_t n, std::string_view name, int first, int rank) {
     const bool vec = rank == 3;
-    if (!vec && rank != 1)
-        return;
     if (c.is_floating()) {
-        out << (vec ? "VECTORS " : "SCALARS ") << c.name() << " double" << (vec ? "" : " 1")
-            << '\n';
+        out << (vec ? "VECTORS " : "SCALARS ") << name << " double" << (vec ? "" : " 1") << '\n';
     } else {
         if (vec)
             return;
-        out << "SCALARS " << c.name() << " double 1\n";
+        out << "SCALARS " << name << " double 1\n";
     }
     if (!vec)
         out << "LOOKUP_TABLE default\n";
+    const auto stride = static_cast<std::size_t>(c.stride());
     std::vector<double> buf(n * static_cast<std::size_t>(rank));
     for (int k = 0; k < rank; ++k) {
-        const void* p = c.data(k);
-        for (std::size_t i = 0; i < n; ++i) {
+        const void* p = c.data(first + k);
+        for (std::size_t ii = 0; ii < n; ++ii) {
+            const std::size_t i = stride * ii;
             double v = 0;
             switch (c.value_bytes()) {
             case 8:
@@ -62,12 +64,27 @@ void write_column(std::ofstream& out, ColumnBase& c, std::size_t n) {
             case 1: v = static_cast<const std::uint8_t*>(p)[i]; break;
             default: break;
             }
-            buf[i * rank + k] = to_big(v);
+            buf[ii * rank + k] = to_big(v);
         }
     }
     out.write(reinterpret_cast<const char*>(buf.data()),
               static_cast<std::streamsize>(buf.size() * sizeof(double)));
     out << '\n';
+}
+
+// Scalars and vectors as they are; a load (rank 6, named <x>_load: a force, then a torque,
+// components/particle_fields.hpp) as the vectors <x>_force and <x>_torque.
+void write_column(std::ofstream& out, ColumnBase& c, std::size_t n) {
+    const int rank = c.rank();
+    const std::string_view name = c.name();
+    constexpr std::string_view load = "_load";
+    if (rank == 6 && name.size() > load.size() && name.ends_with(load)) {
+        const std::string base(name.substr(0, name.size() - load.size()));
+        write_part(out, c, n, base + "_force", 0, 3);
+        write_part(out, c, n, base + "_torque", 3, 3);
+    } else if (rank == 1 || rank == 3) {
+        write_part(out, c, n, name, 0, rank);
+    }
 }
 
 std::ofstream open(const std::string& path) {

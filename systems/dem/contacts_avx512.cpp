@@ -65,7 +65,8 @@ struct Chunk {
     alignas(64) double wi0[chunk_cap + lanes], wi1[chunk_cap + lanes], wi2[chunk_cap + lanes];
     alignas(64) double imi[chunk_cap + lanes];
     alignas(64) double s0[chunk_cap + lanes], s1[chunk_cap + lanes], s2[chunk_cap + lanes];
-    // Per contact, one line: F x y z, n x F_t x y z, 0, 0 (the layout of BlockArrays::acc).
+    // Per contact, one line: F x y z, n x F_t x y z, 0, 0 (accumulate() scales n x F_t by the
+    // owner's or the partner's radius on its way into BlockArrays::acc).
     alignas(64) double R[(chunk_cap + lanes) * acc_stride];
 };
 
@@ -324,21 +325,20 @@ FB_AVX512_STAGE void evaluate(
 // next one belongs to another row, or at the chunk's end (c.i[n] is a sentinel), where a row
 // that goes on in the next chunk is stored once more at its true end. A branch on "new row"
 // mispredicted about once per particle.
+template <bool Uniform>
 FB_AVX512_STAGE void
 accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end, Row& row_io) {
     const BlockArrays a = in; // a local copy: the stores below cannot alias its pointers
     double* const acc = a.acc;
     const __m512d zero = _mm512_setzero_pd();
-    // The reaction on the partner: -F, +c. x - y and x + (-y) are the same IEEE operation, so
-    // flipping the force lanes' signs and adding gives the scalar loop's f_j -= F bit for bit.
-    const __m512d flip = _mm512_castsi512_pd(_mm512_setr_epi64(std::int64_t(0x8000000000000000ull),
-                                                               std::int64_t(0x8000000000000000ull),
-                                                               std::int64_t(0x8000000000000000ull),
-                                                               0,
-                                                               0,
-                                                               0,
-                                                               0,
-                                                               0));
+    // The reaction on the partner: -F, +r_j c, as the line times (-1, -1, -1, r_j, r_j, r_j, ..).
+    // -1 * F is -F exactly, and x + (-y) is the IEEE x - y: the scalar loop's f_j -= F bit for
+    // bit. The owner's row sum goes in as (F, r_i c), the sum times (1, 1, 1, r_i, r_i, r_i, ..);
+    // a crossing slot holds (F, r_j c).
+    const __m512d minus = _mm512_set1_pd(-1.0), plus = _mm512_set1_pd(1.0);
+    const double r0 = 0.5 * a.dia[0]; // Uniform: every radius, as the other stages compute it
+    const __m512d pj_all = _mm512_mask_mov_pd(minus, 0x38, _mm512_set1_pd(r0));
+    const __m512d pi_all = _mm512_mask_mov_pd(plus, 0x38, _mm512_set1_pd(r0));
     std::uint32_t prev = row_io.i;
     __m512d sum = row_io.sum, base = row_io.base;
     double* const spare = row_io.spare;
@@ -348,15 +348,21 @@ accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end,
         const auto last = static_cast<__mmask8>(-static_cast<int>(c.i[q + 1] != i));
         prev = i;
         const __m512d r = _mm512_load_pd(c.R + acc_stride * std::size_t(q));
+        const __m512d pj =
+            Uniform ? pj_all : _mm512_mask_broadcastsd_pd(minus, 0x38, _mm_load_sd(c.rj + q));
+        const __m512d pi =
+            Uniform ? pi_all : _mm512_mask_broadcastsd_pd(plus, 0x38, _mm_load_sd(c.ri + q));
         float* spring = a.spring + 3 * std::size_t{c.e[q]};
         spring[0] = static_cast<float>(c.s0[q]);
         spring[1] = static_cast<float>(c.s1[q]);
         spring[2] = static_cast<float>(c.s2[q]);
         if (j < direct_end) {
             double* const aj = acc + acc_stride * std::size_t{j};
-            _mm512_store_pd(aj, _mm512_add_pd(_mm512_load_pd(aj), _mm512_xor_pd(r, flip)));
+            _mm512_store_pd(aj, _mm512_add_pd(_mm512_load_pd(aj), _mm512_mul_pd(r, pj)));
         } else {
-            _mm512_mask_storeu_pd(a.crossing + 6 * std::size_t{a.slot[c.e[q]]}, 0x3f, r);
+            _mm512_mask_storeu_pd(a.crossing + 6 * std::size_t{a.slot[c.e[q]]},
+                                  0x3f,
+                                  _mm512_mask_mul_pd(r, 0x38, r, pj));
         }
         double* const ai = acc + acc_stride * std::size_t{i};
         base = _mm512_mask_mov_pd(base, first, _mm512_load_pd(ai));
@@ -372,7 +378,7 @@ accumulate(const Chunk& c, int n, const BlockArrays& in, std::size_t direct_end,
         const auto ai_bits = reinterpret_cast<std::uintptr_t>(ai);
         const auto spare_bits = reinterpret_cast<std::uintptr_t>(spare);
         _mm512_store_pd(reinterpret_cast<double*>(spare_bits ^ ((ai_bits ^ spare_bits) & pick)),
-                        _mm512_add_pd(base, sum));
+                        _mm512_add_pd(base, _mm512_mul_pd(sum, pi)));
     }
     row_io.i = prev;
     row_io.sum = sum;
@@ -451,7 +457,7 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
             evaluate<Uniform>(c, cnt, a, law, dt, acc);
             clear_lines(c, cnt, a.acc, zero_end, zeroed);
             c.i[cnt] = ~std::uint32_t{0}; // the end of the chunk ends its last row
-            accumulate(c, cnt, a, direct_end, row);
+            accumulate<Uniform>(c, cnt, a, direct_end, row);
             cnt = 0;
         }
         // The springs are the largest stream of the loop (12 B per list entry, read and written
@@ -569,10 +575,10 @@ FB_AVX512 ContactStats block_loop(const BlockArrays& in,
         evaluate<Uniform>(c, cnt, a, law, dt, acc);
         clear_lines(c, cnt, a.acc, zero_end, zeroed);
         c.i[cnt] = ~std::uint32_t{0};
-        accumulate(c, cnt, a, direct_end, row);
+        accumulate<Uniform>(c, cnt, a, direct_end, row);
     }
-    // The block's own rows end cleared or summed, with contacts or without (the second pass
-    // reads every line).
+    // The block's own rows end cleared or summed, with contacts or without (the kicks and the
+    // checkpoints read every line).
     clear_up_to(a.acc, end, zeroed);
     zeroed_io = zeroed;
     return acc;

@@ -49,17 +49,18 @@ struct BlockArrays {
     float* spring;               // 3 per list entry
     std::uint8_t* touching;      // 1 per list entry
     double* crossing;            // 6 per crossing slot
-    // The block's accumulators, one 64-byte line per particle: F x y z, then the sum of
-    // n x F_t x y z, then two zeros (ParticleContacts copies them into the force and torque
-    // columns in its second pass). One vector read-modify-write per reaction instead of six
-    // scalar ones: the scalar summing pass held a quarter of the B bed's profile (session 26).
+    // The lines of particle::ContactLoad, one 64-byte line per particle: F x y z, T x y z (the
+    // radius times the sum of n x F_t), then two of padding. One vector read-modify-write per
+    // reaction instead of six scalar ones: the scalar summing pass held a quarter of the B bed's
+    // profile (session 26).
     double* acc;
     // Every particle has dia[0] and inv_mass[0] (a monodisperse bed of one material, as the
     // Geldart-A class is): the loop skips their gathers and the m_ab division (same bits).
     bool uniform;
 };
 
-inline constexpr std::size_t acc_stride = 8; // doubles per particle in BlockArrays::acc
+// Doubles per particle in BlockArrays::acc: the stride of particle::ContactLoad.
+inline constexpr std::size_t acc_stride = 8;
 
 // Rows [begin, end): a partner below direct_end takes its reaction straight into its accumulator,
 // one at or past it into its crossing slot (ParticleContacts orders the blocks). Returns acc

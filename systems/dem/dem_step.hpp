@@ -6,8 +6,8 @@
 // has beyond contacts (drag and pressure force in the coupled beds), between the contacts and
 // the closing kick, so that the kick sees every force of the step. Every DEM scene and test rig
 // builds its particle step through this one function, so a change to the order is made once.
-// The contact system leaves every contact force, the walls' included, in particle::ContactForce
-// and ContactTorque: F and T name those.
+// The contact system leaves every contact force and torque, the walls' included, in
+// particle::ContactLoad: F and T name it (ForceSum<ContactLoad, ...>, TorqueSum<ContactLoad>).
 #include "engine/schedule.hpp"
 #include "systems/dem/neighbor_search.hpp"
 #include "systems/dem/overlap_guard.hpp"

@@ -7,35 +7,38 @@
 //
 // Each pair is evaluated once, by its owner (the smaller index), in passes that are all
 // race-free and independent of the thread count (STYLE.md §11: no atomics, fixed order). The
-// owners are cut into contact blocks of NeighborList::block consecutive rows (a function of the
-// particle count alone), and block b may write the accumulators of its own rows and of block
-// b + 1's. So the even blocks run first (in parallel: block b zeroes the accumulators of b and
-// b + 1, then works its rows), then the odd ones (they zero nothing):
+// sums go into particle::ContactLoad, one 64-byte line per particle (F x y z, T x y z, two of
+// padding), which the kicks read as it is. The owners are cut into contact blocks of
+// NeighborList::block consecutive rows (a function of the particle count alone), and block b may
+// write the lines of its own rows and of block b + 1's. So the even blocks run first (in
+// parallel: block b clears the lines of b and b + 1, then works its rows), then the odd ones
+// (they clear nothing):
 //   1. rows i of a block in order: for each list entry e = (i, j) evaluate the law, keep the
 //      spring of entry e in place (ContactHistory is aligned with the list), add the pair's
-//      force F_e and c_e = n x F_t,e to i's sums and the reactions -F_e and c_e to j's
-//      accumulators when j is in this block or the next; a pair whose partner lies further on
-//      stores F_e and c_e in slot rev_pos[e] of a buffer grouped by partner instead;
-//   2. over partners j (parallel): add the reactions of j's crossing slots (in increasing e: the
-//      transpose of the crossing entries), and scale the torque by r_j; then add the wall force
-//      and torque of the near-wall rows (WallLoop::add_to). So ContactForce / ContactTorque hold
-//      every contact of a particle, and the kicks read one column for them (wall_contacts.hpp).
-//      The kick's sum 0 + (F_c + F_w) has the bits of its former (0 + F_c) + F_w: both are
-//      F_c + F_w, or +0.0 where that is a zero of either sign.
-// So every accumulator is summed in one fixed order: for a particle of an odd block, the
-// reactions from the even block before it, then from the earlier rows of its own block, then
-// its own pairs, then the crossing slots; for a particle of an even block, the reactions from
-// the earlier rows of its block, its own pairs, the reactions from the odd block before it,
-// then the crossing slots; then, for both, its wall contacts (summed apart, in wall order). (The AVX-512 loop keeps these sums in one 64-byte line per particle,
-// F then n x F_t, and pass 2 copies them into the force and torque columns: the same sums.) After
-// the spatial sort a block is a run of bin layers and nearly every pair lies within it or the next
-// (reactions straight into the partner, not a slot for every pair: 0.82 of the contact time on the
-// 72 500-particle B bed; the next block's pairs straight in as well, instead of through slots:
-// session 14, bench/README.md). A slot holds zeros while its pair does not touch (zeroed at each
-// list build and when a contact ends), so pass 2 sums its slots without a test. Newton's third law
-// holds exactly (the reaction is the negated value). The torque on a from a contact is (r_a n_a) x
-// F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
+//      force F_e and c_e = n x F_t,e to i's row sums and the reactions -F_e and r_j c_e to j's
+//      line when j is in this block or the next; a pair whose partner lies further on stores
+//      F_e and r_j c_e in slot rev_pos[e] of a buffer grouped by partner instead; at the row's
+//      end its line gets (sum F_e, r_i sum c_e). Then the wall contacts of the block's near-wall
+//      rows (WallLoop), added into their lines;
+//   2. over the partners j with crossing slots only (parallel; after the spatial sort they are
+//      few): add the reactions of j's slots, in increasing e (the transpose of the crossing
+//      entries).
+// So every line is summed in one fixed order: for a particle of an odd block, the reactions from
+// the even block before it, then from the earlier rows of its own block, then its own pairs, its
+// walls, then the crossing slots; for a particle of an even block, the reactions from the
+// earlier rows of its block, its own pairs, its walls, the reactions from the odd block before
+// it, then the crossing slots. (A pass that copied the lines into six force and torque columns
+// for the kicks cost 9 % of the step on the A bed at rest, at memory bandwidth: session 35,
+// bench/README.md.) After the spatial sort a block is a run of bin layers and nearly every pair
+// lies within it or the next (reactions straight into the partner, not a slot for every pair:
+// 0.82 of the contact time on the 72 500-particle B bed; the next block's pairs straight in as
+// well, instead of through slots: session 14, bench/README.md). A slot holds zeros while its
+// pair does not touch (zeroed at each list build and when a contact ends), so pass 2 sums its
+// slots without a test. Newton's third law holds exactly for the force (the reaction is the
+// negated value). The torque on a from a contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and
+// F_t,b = -F_t, so both are r c_e:
 //   T_i = r_i sum over contacts of n x F_t                                         [N m]
+// (the owner's contacts scaled once per row, each reaction by its partner's radius).
 // History: entry e keeps the spring of pair e while it touches; a pair whose overlap has ended
 // gets a zero spring (the reset), so a contact that starts again starts from zero. After a list
 // rebuild, a reorder or a restart ContactHistory::align() maps the touching pairs onto the new
@@ -78,7 +81,7 @@ public:
                           WallSpring,
                           WallContactMask,
                           WallContactStats>;
-    using overwrites = Overwrites<particle::ContactForce, particle::ContactTorque>;
+    using overwrites = Overwrites<particle::ContactLoad>;
 
     explicit ParticleContacts(const MaterialTable& t) : count_(t.count), walls_(t) {
         for (const auto& m : t.pair)
@@ -99,8 +102,8 @@ public:
         auto mat = v.template get<particle::Material>();
         const auto& nl = v.template get<NeighborList>();
         auto& hist = v.template get<ContactHistory>();
-        auto f = v.template get<particle::ContactForce>();
-        auto t = v.template get<particle::ContactTorque>();
+        auto load = v.template get<particle::ContactLoad>();
+        static_assert(decltype(load)::stride == simd::acc_stride);
         const std::size_t n = x.size();
         if (hist.aligned_to != nl.generation) {
             if (hist.size() != n)
@@ -112,6 +115,11 @@ public:
         if (pair_generation_ != nl.generation) { // a new list: every slot starts untouched
             pair_.assign(6 * std::size_t{nl.rev_offset.back()}, 0.0);
             pair_generation_ = nl.generation;
+            // The partners with crossing slots, the only rows the second pass visits.
+            slot_rows_.clear();
+            for (std::size_t j = 0; j < n; ++j)
+                if (nl.rev_offset[j] != nl.rev_offset[j + 1])
+                    slot_rows_.push_back(static_cast<std::uint32_t>(j));
             if (avx512_) {
                 // One diameter and one inverse mass for all: the vector loop's uniform path.
                 // Both are fixed between list builds (a changed particle set rebuilds the list).
@@ -133,8 +141,6 @@ public:
         const double* xp[3] = {x.comp(0), x.comp(1), x.comp(2)};
         const double* up[3] = {u.comp(0), u.comp(1), u.comp(2)};
         const double* wp[3] = {w.comp(0), w.comp(1), w.comp(2)};
-        double* fp[3] = {f.comp(0), f.comp(1), f.comp(2)};
-        double* tp[3] = {t.comp(0), t.comp(1), t.comp(2)};
         const double* dp = d.comp(0);
         const double* imp = inv_m.comp(0);
         const std::uint8_t* matp = mat.comp(0);
@@ -144,11 +150,9 @@ public:
         float* spring = hist.spring.data();
         std::uint8_t* touching = hist.touching.data();
         double* pf = pair_.data();
-        // The vector loop sums into one line per particle (contacts_avx512.hpp), which the
-        // second pass copies into the force and torque columns.
-        if (avx512_ && acc_.size() != n)
-            acc_.resize(n);
-        double* const acc_lines = avx512_ && n > 0 ? acc_.data()->v : nullptr;
+        // The contact load: one line per particle, F x y z, T x y z, two of padding.
+        double* const acc_lines = load.comp(0);
+        constexpr std::size_t L = simd::acc_stride;
 
         const Law* const laws = laws_.data();
         const std::size_t count = count_;
@@ -169,8 +173,6 @@ public:
             const double *const x0 = xp[0], *const x1 = xp[1], *const x2 = xp[2];
             const double *const u0 = up[0], *const u1 = up[1], *const u2 = up[2];
             const double *const w0 = wp[0], *const w1 = wp[1], *const w2 = wp[2];
-            double *const f0 = fp[0], *const f1 = fp[1], *const f2 = fp[2];
-            double *const t0 = tp[0], *const t1 = tp[1], *const t2 = tp[2];
             const double* const dia = dp;
             const double* const im = imp;
             const std::uint8_t* const mt = matp;
@@ -242,20 +244,21 @@ public:
                     tch[e] = 1;
                     const Vec3 c = cross(nrm, res.tangential);
                     if (j < direct_end) { // partner in this block or the next: straight in
-                        f0[j] -= res.force.x;
-                        f1[j] -= res.force.y;
-                        f2[j] -= res.force.z;
-                        t0[j] += c.x;
-                        t1[j] += c.y;
-                        t2[j] += c.z;
+                        double* lj = lines + L * j;
+                        lj[0] -= res.force.x;
+                        lj[1] -= res.force.y;
+                        lj[2] -= res.force.z;
+                        lj[3] += rj * c.x;
+                        lj[4] += rj * c.y;
+                        lj[5] += rj * c.z;
                     } else {
                         double* q = buf + 6 * sl[e];
                         q[0] = res.force.x;
                         q[1] = res.force.y;
                         q[2] = res.force.z;
-                        q[3] = c.x;
-                        q[4] = c.y;
-                        q[5] = c.z;
+                        q[3] = rj * c.x;
+                        q[4] = rj * c.y;
+                        q[5] = rj * c.z;
                     }
                     fi += res.force;
                     ci += c;
@@ -266,44 +269,33 @@ public:
                 }
                 // Row i already holds the reactions of the earlier rows of its block (and, in an
                 // odd block, of the even block before it).
-                f0[i] += fi.x;
-                f1[i] += fi.y;
-                f2[i] += fi.z;
-                t0[i] += ci.x;
-                t1[i] += ci.y;
-                t2[i] += ci.z;
+                double* li = lines + L * i;
+                li[0] += fi.x;
+                li[1] += fi.y;
+                li[2] += fi.z;
+                li[3] += ri * ci.x;
+                li[4] += ri * ci.y;
+                li[5] += ri * ci.z;
             }
             return acc;
         };
         const std::uint32_t* roff = nl.rev_offset.data();
+        // Pass 2: the crossing slots into their partners' lines, in increasing slot order.
+        const std::uint32_t* const slot_rows = slot_rows_.data();
         auto partners = [&](std::size_t b, std::size_t end) {
-            for (std::size_t j = b; j != end; ++j) {
-                Vec3 fj, cj;
-                if (acc_lines != nullptr) {
-                    const double* l = acc_lines + simd::acc_stride * j;
-                    fj = Vec3{l[0], l[1], l[2]};
-                    cj = Vec3{l[3], l[4], l[5]};
-                } else {
-                    fj = Vec3{fp[0][j], fp[1][j], fp[2][j]};
-                    cj = Vec3{tp[0][j], tp[1][j], tp[2][j]};
-                }
+            for (std::size_t r = b; r != end; ++r) {
+                const std::uint32_t j = slot_rows[r];
+                double* lj = acc_lines + L * j;
                 for (std::uint32_t k = roff[j]; k != roff[j + 1]; ++k) {
                     const double* q = pf + 6 * k;
-                    fj -= Vec3{q[0], q[1], q[2]};
-                    cj += Vec3{q[3], q[4], q[5]};
+                    lj[0] -= q[0];
+                    lj[1] -= q[1];
+                    lj[2] -= q[2];
+                    lj[3] += q[3];
+                    lj[4] += q[4];
+                    lj[5] += q[5];
                 }
-                const double rj = 0.5 * dp[j];
-                fp[0][j] = fj.x;
-                fp[1][j] = fj.y;
-                fp[2][j] = fj.z;
-                tp[0][j] = rj * cj.x;
-                tp[1][j] = rj * cj.y;
-                tp[2][j] = rj * cj.z;
             }
-            // The wall contacts into the same columns, once the pair sums are complete: only
-            // near-wall rows can have a wall force (the others hold zeros since the list build).
-            const auto [q_begin, q_end] = walls_.rows(b, end);
-            walls_.add_to(q_begin, q_end, fp, tp);
         };
         // The wall contacts of a block's near-wall rows run right after its pairs
         // (wall_contacts.hpp): they write only their own buffer, so the order of blocks does not
@@ -324,31 +316,31 @@ public:
         const std::size_t blocks = (n + block - 1) / block;
         zeroed_.resize(blocks);
         auto zero = [&](std::size_t begin, std::size_t end) {
-            for (int k = 0; k < 3; ++k) {
-                std::fill(fp[k] + begin, fp[k] + end, 0.0);
-                std::fill(tp[k] + begin, tp[k] + end, 0.0);
-            }
+            std::fill(acc_lines + L * begin, acc_lines + L * end, 0.0);
         };
         auto block_range = [&](std::size_t b, Acc acc) {
             const std::size_t begin = b * block, end = std::min(n, (b + 1) * block);
             const std::size_t next_end = std::min(n, (b + 2) * block);
-            // The scalar loop's columns are cleared here; the vector loop clears its lines as
-            // it reaches them (lsd_block_avx512), an odd block from where the even block before
-            // it stopped, and never into the even block after it (already summed).
-            if (b % 2 == 0 && acc_lines == nullptr)
+            // The scalar loop's lines are cleared here; the vector loop clears them as it
+            // reaches them (lsd_block_avx512), an odd block from where the even block before it
+            // stopped, and never into the even block after it (already summed).
+            if (b % 2 == 0 && !avx512_)
                 zero(begin, next_end);
             std::size_t zeroed = b % 2 == 0 ? begin : std::max(begin, zeroed_[b - 1]);
             acc.pairs = owners(begin, end, next_end, b % 2 == 0 ? next_end : end, zeroed, acc.pairs);
             zeroed_[b] = zeroed;
+            // The block's wall contacts, added into its rows' lines (no other task writes those
+            // now: the blocks before and after it run in the other phase).
             const auto [q_begin, q_end] = walls_.rows(begin, end);
             acc.walls = walls_.run(dt, q_begin, q_end, acc.walls);
+            walls_.add_to(q_begin, q_end, acc_lines);
             return acc;
         };
         if (blocks <= 1) { // one block: skip the task machinery (tests, tiny scenes)
             const Acc acc = block_range(0, Acc{});
             static_cast<ContactStats&>(stats) = acc.pairs;
             static_cast<ContactStats&>(wall_stats) = acc.walls;
-            partners(0, n);
+            partners(0, slot_rows_.size());
             return;
         }
         // Blocks 2k + parity, k in [0, in_phase): the even ones, then the odd ones.
@@ -368,7 +360,7 @@ public:
         const Acc all = merge_acc(even, phase(1));
         static_cast<ContactStats&>(stats) = all.pairs;
         static_cast<ContactStats&>(wall_stats) = all.walls;
-        parallel_for_blocks(n, partners, stream_grain); // the lines and six columns
+        parallel_for_blocks(slot_rows_.size(), partners); // the few partners with slots
     }
 
 private:
@@ -378,12 +370,7 @@ private:
     bool uniform_ = false; // one diameter and inverse mass for all (set at each list build)
     WallLoop<Law> walls_;
     std::vector<std::uint32_t> row_of_; // owner row per list entry (the vector loop's)
-
-    struct alignas(64) Line {
-        double v[simd::acc_stride];
-    };
-
-    std::vector<Line> acc_;    // the vector loop's accumulators, one line per particle
+    std::vector<std::uint32_t> slot_rows_; // the partners with crossing slots, increasing
     std::vector<double> pair_; // per crossing slot: F on the owner (3), n x F_t (3)
     std::vector<std::size_t> zeroed_; // per block: the vector loop's lines cleared below this
     std::uint64_t pair_generation_ = ~std::uint64_t{0}; // list build pair_ is laid out for

@@ -41,8 +41,7 @@ double check_particle_step(const MaterialTable& table, double m_min, double dt,
 
 void install(World& w, const DemSetup& s) {
     using namespace particle;
-    w.add_fields<ContactForce, ContactTorque, Material, ReferencePosition, WallSpring,
-                 WallContactMask>();
+    w.add_fields<ContactLoad, Material, ReferencePosition, WallSpring, WallContactMask>();
     w.emplace<MaterialTable>(s.materials);
     w.emplace<Walls>(s.walls);
     auto& nl = w.emplace<NeighborList>();

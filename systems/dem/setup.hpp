@@ -14,7 +14,7 @@ struct DemSetup {
     double overlap_limit = 0.05; // PhysicsError past this overlap / d_p [-]
 };
 
-// Adds particle::{ContactForce, ContactTorque, Material}, ReferencePosition,
+// Adds particle::{ContactLoad, Material}, ReferencePosition,
 // WallSpring and the DEM resources, and attaches the permute listeners. Call once, before the
 // particles are created or after (columns are sized to the set).
 void install(World& w, const DemSetup& s);

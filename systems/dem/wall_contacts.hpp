@@ -12,8 +12,8 @@
 // A wall marked Walls::frictionless uses the particle's wall law with mu_f = 0.
 // Only the particles of NeighborList::near_wall are visited (those that can reach a wall before
 // the next list build). Their wall force and torque go into a buffer by near-wall entry, which
-// the contact pass adds into the contact columns (add_to) once the pair sums are complete: the
-// integrator reads one force column for every contact. (Wall columns per particle, read by the
+// the contact pass adds into the contact load's lines (add_to) right after the block's pairs:
+// the integrator reads one load for every contact. (Wall columns per particle, read by the
 // kicks, cost 48 of the kick-drift's ~256 bytes per particle, and the loop here wrote them at
 // scattered rows: with a fifth of the B bed's particles near a wall, nearly every cache line.)
 // With the linear spring-dashpot and one material the loop runs in AVX-512 where the CPU has it
@@ -143,18 +143,14 @@ public:
         return acc;
     }
 
-    // The wall force and torque of near_wall[q_begin, q_end) (this step's run) added into f and
-    // t (the contact columns, already holding the particle pairs' sums): F_c + F_w per component.
-    void add_to(std::size_t q_begin, std::size_t q_end, double* const f[3], double* const t[3]) const {
+    // The wall force and torque of near_wall[q_begin, q_end) (this step's run) added into their
+    // particles' lines of the contact load (F x y z, T x y z, simd::acc_stride apart).
+    void add_to(std::size_t q_begin, std::size_t q_end, double* lines) const {
         const double* in = ft_.data() + 6 * q_begin;
         for (std::size_t q = q_begin; q != q_end; ++q, in += 6) {
-            const std::size_t i = near_[q];
-            f[0][i] += in[0];
-            f[1][i] += in[1];
-            f[2][i] += in[2];
-            t[0][i] += in[3];
-            t[1][i] += in[4];
-            t[2][i] += in[5];
+            double* const l = lines + simd::acc_stride * near_[q];
+            for (int k = 0; k < 6; ++k)
+                l[k] += in[k];
         }
     }
 

@@ -13,7 +13,8 @@
 // choice of LAMMPS and LIGGGHTS, first-order in the damping term only.
 //
 // The force and torque producers are template arguments: a scene sums exactly the producers it
-// composes (ForceSum<particle::ContactForce, particle::DragForce>, ...). Spheres need no
+// composes (ForceSum<particle::ContactLoad, particle::DragForce>, ...; a load, force and torque in
+// one field, gives its force to ForceSum and its torque to TorqueSum). Spheres need no
 // orientation, so only angular velocity is integrated.
 //
 // Inside a sub-cycle (the particle steps of a gas step) the closing half kick of sub-step k and
@@ -42,12 +43,13 @@
 #include "engine/step_context.hpp"
 #include "engine/view.hpp"
 #include "engine/world.hpp"
-
-#include <tbb/enumerable_thread_specific.h>
+#include "systems/integration/kick_kernel.hpp"
 
 #include <array>
 #include <cmath>
 #include <limits>
+#include <tbb/enumerable_thread_specific.h>
+#include <tuple>
 #include <utility>
 
 namespace fb {
@@ -66,12 +68,31 @@ struct ForceSum {};
 template <FieldTag... Ts>
 struct TorqueSum {};
 
-namespace detail {
-template <class V, class... Fs>
-inline double sum_comp([[maybe_unused]] const V& v, [[maybe_unused]] std::size_t i, [[maybe_unused]] int k) {
-    return (0.0 + ... + v.template get<Fs>()(i, k));
-}
-} // namespace detail
+// The force (or, Torque, the torque) one producer field gives the kicks: a rank-3 field is the
+// vector itself; a load (rank 6: force, then torque; components/particle_fields.hpp) gives its
+// first or its last three components. The field's layout (stride) is part of the type, so the
+// kick's loop is compiled for it.
+template <FieldTag F, bool Torque>
+struct Part {
+    static_assert(F::rank == 3 || F::rank == 6, "a force producer is a 3-vector or a load");
+    static constexpr std::size_t first = F::rank == 6 && Torque ? 3 : 0;
+    static constexpr std::size_t stride = static_cast<std::size_t>(field_stride_v<F>);
+
+    template <class Span>
+    explicit Part(const Span& s)
+        : c0(s.comp(int{first})), c1(s.comp(int{first} + 1)), c2(s.comp(int{first} + 2)) {}
+
+    // Interleaved: every component from the one base pointer, so the compiler sees one group of
+    // loads per particle and vectorizes the kick (from three pointers it did not).
+    [[nodiscard]] double operator()(std::size_t i, int k) const noexcept {
+        if constexpr (stride == 1)
+            return (k == 0 ? c0 : k == 1 ? c1 : c2)[i];
+        else
+            return c0[stride * i + static_cast<std::size_t>(k)];
+    }
+
+    const double *c0, *c1, *c2;
+};
 
 template <class F, class T = TorqueSum<>>
 class VerletKickDrift;
@@ -152,40 +173,130 @@ public:
     template <class V, class... Gs>
     struct Kick {
         Kick(V& v, double dt)
-            : u(v.template get<particle::Velocity>()), w(v.template get<particle::AngularVelocity>()),
-              inv_m(v.template get<particle::InvMass>()), inv_i(v.template get<particle::InvInertia>()),
-              g(v.template get<Gravity>().g), h(0.5 * dt),
-              // The accumulator spans are fetched once, not per element (a lookup per element
+            : u(v.template get<particle::Velocity>()),
+              w(v.template get<particle::AngularVelocity>()),
+              inv_m(v.template get<particle::InvMass>()),
+              inv_i(v.template get<particle::InvInertia>()), g(v.template get<Gravity>().g),
+              h(0.5 * dt),
+              // The accumulator pointers are fetched once, not per element (a lookup per element
               // made the kick cost as much as a contact loop); the sum keeps the order
               // 0 + F_1 + F_2 + ...
-              fs{FieldSpan<const double, 3>(v.template get<Gs>())...},
-              ts{FieldSpan<const double, 3>(v.template get<Ts>())...} {}
+              fs{Part<Gs, false>(v.template get<Gs>())...},
+              ts{Part<Ts, true>(v.template get<Ts>())...},
+              avx512(simd::kick_kernel() == simd::Kernel::avx512) {}
 
         void operator()(std::size_t b, std::size_t e, int halves) const {
-            for (int k = 0; k < 3; ++k) {
-                double* uk = u.comp(k);
-                for (std::size_t i = b; i < e; ++i) {
-                    double s = 0.0;
-                    for (const auto& fj : fs)
-                        s += fj(i, k);
-                    const double a = h * (s * inv_m[i] + g[k]);
-                    uk[i] += a;
-                    if (halves == 2)
-                        uk[i] += a;
+            if (halves == 2)
+                run<2>(b, e);
+            else
+                run<1>(b, e);
+        }
+
+        // Particle by particle, its three components together: a load is one line per particle
+        // (components/particle_fields.hpp), read once for its force and torque.
+        template <int Halves>
+        void run(std::size_t b, std::size_t e) const {
+#ifdef FB_AVX512_AUTOVEC
+            if (avx512) {
+                rows_avx512<Halves>(u.comp(0),
+                                    u.comp(1),
+                                    u.comp(2),
+                                    w.comp(0),
+                                    w.comp(1),
+                                    w.comp(2),
+                                    inv_m.comp(0),
+                                    inv_i.comp(0),
+                                    fs,
+                                    ts,
+                                    h,
+                                    g,
+                                    b,
+                                    e);
+                return;
+            }
+#endif
+            rows_baseline<Halves>(u.comp(0),
+                                  u.comp(1),
+                                  u.comp(2),
+                                  w.comp(0),
+                                  w.comp(1),
+                                  w.comp(2),
+                                  inv_m.comp(0),
+                                  inv_i.comp(0),
+                                  fs,
+                                  ts,
+                                  h,
+                                  g,
+                                  b,
+                                  e);
+        }
+
+        // The same source twice: for baseline x86-64 and for AVX-512 (kick_kernel.hpp).
+        template <int Halves, class... A>
+        static void rows_baseline(A... a) {
+            rows<Halves>(a...);
+        }
+
+#ifdef FB_AVX512_AUTOVEC
+        template <int Halves, class... A>
+        FB_AVX512_AUTOVEC static void rows_avx512(A... a) {
+            rows<Halves>(a...);
+        }
+#endif
+
+        // The velocities and spins as restrict parameters: they alias nothing else the loop
+        // reads, and without saying so the compiler did not vectorize a load's line (an
+        // interleaved group of loads with a gap) behind a run-time alias check. Always inlined,
+        // so it is compiled for the target of the function that calls it.
+        template <int Halves, class FT, class TT>
+        [[gnu::always_inline]] static inline void rows(double* __restrict u0,
+                                                       double* __restrict u1,
+                                                       double* __restrict u2,
+                                                       double* __restrict w0,
+                                                       double* __restrict w1,
+                                                       double* __restrict w2,
+                                                       const double* __restrict im,
+                                                       const double* __restrict ii,
+                                                       const FT fl,
+                                                       const TT tl,
+                                                       const double hh,
+                                                       const std::array<double, 3> g,
+                                                       std::size_t b,
+                                                       std::size_t e) {
+            const double g0 = g[0], g1 = g[1], g2 = g[2];
+#pragma GCC ivdep
+            for (std::size_t i = b; i < e; ++i) {
+                const double a0 = hh * (sum(fl, i, 0) * im[i] + g0);
+                const double a1 = hh * (sum(fl, i, 1) * im[i] + g1);
+                const double a2 = hh * (sum(fl, i, 2) * im[i] + g2);
+                u0[i] += a0;
+                u1[i] += a1;
+                u2[i] += a2;
+                if constexpr (Halves == 2) {
+                    u0[i] += a0;
+                    u1[i] += a1;
+                    u2[i] += a2;
                 }
                 if constexpr (sizeof...(Ts) > 0) {
-                    double* wk = w.comp(k);
-                    for (std::size_t i = b; i < e; ++i) {
-                        double s = 0.0;
-                        for (const auto& tj : ts)
-                            s += tj(i, k);
-                        const double a = h * s * inv_i[i];
-                        wk[i] += a;
-                        if (halves == 2)
-                            wk[i] += a;
+                    const double b0 = hh * sum(tl, i, 0) * ii[i];
+                    const double b1 = hh * sum(tl, i, 1) * ii[i];
+                    const double b2 = hh * sum(tl, i, 2) * ii[i];
+                    w0[i] += b0;
+                    w1[i] += b1;
+                    w2[i] += b2;
+                    if constexpr (Halves == 2) {
+                        w0[i] += b0;
+                        w1[i] += b1;
+                        w2[i] += b2;
                     }
                 }
             }
+        }
+
+        // 0 + P_1 + P_2 + ..., component k of particle i.
+        template <class Tuple>
+        static double sum(const Tuple& ps, std::size_t i, int k) {
+            return std::apply([&](const auto&... p) { return (0.0 + ... + p(i, k)); }, ps);
         }
 
         decltype(std::declval<V&>().template get<particle::Velocity>()) u;
@@ -194,8 +305,9 @@ public:
         decltype(std::declval<V&>().template get<particle::InvInertia>()) inv_i;
         std::array<double, 3> g;
         double h;
-        std::array<FieldSpan<const double, 3>, sizeof...(Gs)> fs;
-        std::array<FieldSpan<const double, 3>, sizeof...(Ts)> ts;
+        std::tuple<Part<Gs, false>...> fs;
+        std::tuple<Part<Ts, true>...> ts;
+        bool avx512; // the kick's loop for AVX-512 (kick_kernel.hpp)
     };
 
     template <class V, class... Gs>

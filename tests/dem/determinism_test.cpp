@@ -31,9 +31,9 @@ std::unique_ptr<Simulation> small_bed(std::vector<std::string> extra = {}) {
 template <class F>
 std::vector<double> column(World& w) {
     auto& c = w.particles().column<F>();
-    std::vector<double> out;
+    std::vector<double> out(c.size() * static_cast<std::size_t>(c.rank()));
     for (int k = 0; k < c.rank(); ++k)
-        out.insert(out.end(), c.comp(k), c.comp(k) + c.size());
+        c.copy_out(k, out.data() + c.size() * static_cast<std::size_t>(k));
     return out;
 }
 
@@ -164,8 +164,6 @@ TEST_CASE("the AVX-512 contact loop gives the scalar loop's bits") {
     CHECK(slide_a > 100);
     CHECK(ca > 10000);
     check_same(state(*a), state(*b));
-    CHECK(same_bits(column<particle::ContactForce>(a->world()),
-                    column<particle::ContactForce>(b->world())));
-    CHECK(same_bits(column<particle::ContactTorque>(a->world()),
-                    column<particle::ContactTorque>(b->world())));
+    CHECK(same_bits(column<particle::ContactLoad>(a->world()),
+                    column<particle::ContactLoad>(b->world())));
 }

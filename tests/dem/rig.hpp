@@ -23,6 +23,28 @@ inline dem::ContactMaterial geldart_a_material() { return {28, 8, 0.95, 0.95, 0.
 
 inline double sphere_mass(double d, double rho) { return rho * std::numbers::pi / 6 * d * d * d; }
 
+// The force (components 0-2) or the torque (3-5) of a load span (particle::ContactLoad), read as
+// a 3-vector column: part(i, k).
+template <class Span>
+struct LoadPart {
+    Span s;
+    int first;
+
+    [[nodiscard]] std::size_t size() const { return s.size(); }
+
+    [[nodiscard]] double operator()(std::size_t i, int k) const { return s(i, first + k); }
+};
+
+template <class Span>
+LoadPart<Span> force_of(Span s) {
+    return {s, 0};
+}
+
+template <class Span>
+LoadPart<Span> torque_of(Span s) {
+    return {s, 3};
+}
+
 struct Rig {
     World w;
     std::unique_ptr<Schedule> sch;
@@ -44,8 +66,8 @@ struct Rig {
         dem::install(w, s);
         w.particles().resize(n);
         sch = std::make_unique<Schedule>(w);
-        using F = ForceSum<ContactForce>;
-        using T = TorqueSum<ContactTorque>;
+        using F = ForceSum<ContactLoad>;
+        using T = TorqueSum<ContactLoad>;
         using Law = contact::LinearSpringDashpot;
         const auto& mt = w.get<dem::MaterialTable>();
         dem::add_dem_step<Law, F, T>(*sch, mt);

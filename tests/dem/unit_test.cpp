@@ -357,8 +357,8 @@ TEST_CASE("contact forces over several contact blocks equal a brute-force pair s
     const std::int64_t touching = add_pair_contacts(r, seen, dt, f, t);
     CHECK(touching == r.pp_contacts());
     CHECK(touching > std::int64_t(n)); // a dense bed: ~1.6 contacts per particle
-    const auto [f_max, df] = largest(f, r.w.span<particle::ContactForce>());
-    const auto [t_max, dtq] = largest(t, r.w.span<particle::ContactTorque>());
+    const auto [f_max, df] = largest(f, force_of(r.w.span<particle::ContactLoad>()));
+    const auto [t_max, dtq] = largest(t, torque_of(r.w.span<particle::ContactLoad>()));
     MESSAGE("largest difference: force " << df / f_max << ", torque " << dtq / t_max
                                          << " of the largest; " << touching << " contacts, "
                                          << own << " pairs within a block, " << next << " into the next, "
@@ -423,8 +423,8 @@ TEST_CASE("wall contacts over several contact blocks equal a direct evaluation p
     const std::int64_t pairs = add_pair_contacts(r, seen, dt, f, t);
     CHECK(pairs == r.pp_contacts());
     CHECK(pairs > std::int64_t(n));
-    const auto [f_max, df] = largest(f, r.w.span<particle::ContactForce>());
-    const auto [t_max, dtq] = largest(t, r.w.span<particle::ContactTorque>());
+    const auto [f_max, df] = largest(f, force_of(r.w.span<particle::ContactLoad>()));
+    const auto [t_max, dtq] = largest(t, torque_of(r.w.span<particle::ContactLoad>()));
     MESSAGE("wall contacts " << touching << " (blocks: " << per_block[0] << ", " << per_block[1]
                              << ", " << per_block[2] << "), pair contacts " << pairs
                              << "; largest wall force " << wall_max / f_max
@@ -519,13 +519,12 @@ TEST_CASE("AVX-512 and scalar loops agree bit for bit on springs out of the plan
     CHECK(contacts - sliding > 1000);
     auto same = [](auto sa, auto sb) {
         for (std::size_t q = 0; q < sa.size(); ++q)
-            for (int k = 0; k < 3; ++k)
+            for (int k = 0; k < decltype(sa)::rank; ++k)
                 if (std::memcmp(&sa(q, k), &sb(q, k), sizeof(double)) != 0)
                     return false;
         return true;
     };
-    CHECK(same(a->w.span<particle::ContactForce>(), b->w.span<particle::ContactForce>()));
-    CHECK(same(a->w.span<particle::ContactTorque>(), b->w.span<particle::ContactTorque>()));
+    CHECK(same(a->w.span<particle::ContactLoad>(), b->w.span<particle::ContactLoad>()));
     CHECK(same(a->w.span<particle::Position>(), b->w.span<particle::Position>()));
     CHECK(same(a->w.span<particle::AngularVelocity>(), b->w.span<particle::AngularVelocity>()));
     const auto& ha = a->w.get<dem::ContactHistory>();

@@ -29,10 +29,15 @@ inline std::string first_difference(World& a, World& b) {
         sb.for_each_column([&](ColumnBase& c) { cb.push_back(&c); });
         if (ca.size() != cb.size())
             return "column count";
-        for (std::size_t i = 0; i < ca.size(); ++i)
-            for (int r = 0; r < ca[i]->rank(); ++r)
-                if (std::memcmp(ca[i]->data(r), cb[i]->data(r), sa.size() * ca[i]->value_bytes()) != 0)
+        for (std::size_t i = 0; i < ca.size(); ++i) {
+            std::vector<char> va(sa.size() * ca[i]->value_bytes()), vb(va.size());
+            for (int r = 0; r < ca[i]->rank(); ++r) {
+                ca[i]->copy_out(r, va.data());
+                cb[i]->copy_out(r, vb.data());
+                if (va != vb)
                     return std::string(ca[i]->name());
+            }
+        }
     }
     return "";
 }

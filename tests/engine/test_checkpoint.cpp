@@ -198,31 +198,89 @@ TEST_CASE("a resource written in another layout is refused by name, not misread"
 }
 
 namespace {
-// The wall columns of checkpoint format 1, which this build no longer has.
+// The contact columns of checkpoint formats 1 and 2 and the wall columns of format 1, which this
+// build keeps in particle::ContactLoad or no longer has.
+struct V2ContactForce : FieldOf<double, 3, EntityKind::particle> {
+    static constexpr std::string_view name = "contact_force";
+};
+
+struct V2ContactTorque : FieldOf<double, 3, EntityKind::particle> {
+    static constexpr std::string_view name = "contact_torque";
+};
 struct V1WallForce : FieldOf<double, 3, EntityKind::particle> {
     static constexpr std::string_view name = "wall_force";
 };
 struct V1WallTorque : FieldOf<double, 3, EntityKind::particle> {
     static constexpr std::string_view name = "wall_torque";
 };
+
+// The file at `path` with its version field set to v, and its checksum made again.
+void set_version(const std::string& path, std::uint32_t v) {
+    auto b = slurp(path);
+    std::memcpy(b.data() + 8, &v, 4);
+    const std::size_t body = b.size() - 4 - 8;
+    std::uint64_t hash = 1469598103934665603ull; // FNV-1a, as checkpoint.cpp
+    for (std::size_t i = 0; i < body; ++i) {
+        hash ^= static_cast<unsigned char>(b[i]);
+        hash *= 1099511628211ull;
+    }
+    std::memcpy(b.data() + body, &hash, 8);
+    dump(path, b);
+}
+
+std::uint64_t bits(double q) {
+    return std::bit_cast<std::uint64_t>(q);
+}
 } // namespace
 
-// Why: from format version 2 the contact columns hold the wall contacts too (the DEM contact
-// pass adds them in), and the wall columns are gone. A run checkpointed by an older build must
-// go on as that build would: its version-1 file is read with the wall columns added into the
-// contact columns, contact + wall per component (a zero of either sign included).
-TEST_CASE("a version-1 checkpoint is read with its wall columns added into the contact columns") {
+// Why: the contact load is interleaved in memory (8 values per particle) but written as every
+// column is, one component after the other; a round trip through a file, after a reorder, must
+// give every bit back at the right particle and component.
+TEST_CASE("an interleaved column survives a reorder and a checkpoint bit for bit") {
+    using namespace fb::particle;
+    World out;
+    out.add_fields<ContactLoad, Mass>();
+    out.particles().resize(5);
+    auto l = out.particles().span<ContactLoad>();
+    for (std::size_t i = 0; i < 5; ++i)
+        for (int k = 0; k < 6; ++k)
+            l(i, k) = (k == 1 && i == 2) ? -0.0 : 10.0 * double(i) + double(k) + 0.125;
+    const std::vector<std::uint32_t> new_to_old = {4, 2, 0, 1, 3};
+    out.particles().permute(new_to_old);
+    const std::string path = "test_ckpt_interleaved.ckpt";
+    write_checkpoint(path, out, CheckpointHeader{});
+    World in;
+    in.add_fields<ContactLoad, Mass>();
+    read_checkpoint(path, in);
+    auto r = in.particles().cspan<ContactLoad>();
+    REQUIRE(r.size() == 5);
+    for (std::size_t i = 0; i < 5; ++i)
+        for (int k = 0; k < 6; ++k) {
+            const std::size_t o = new_to_old[i];
+            const double want = (k == 1 && o == 2) ? -0.0 : 10.0 * double(o) + double(k) + 0.125;
+            CHECK(bits(r(i, k)) == bits(want));
+            CHECK(r.comp(k) + 8 * i == &r(i, k)); // 8 values per particle, in one array
+        }
+    fs::remove(path);
+}
+
+// Why: format 3 keeps the contact force and torque in one column, contact_load; a run
+// checkpointed by an older build must start from the forces it left: a version-2 file's
+// contact_force and contact_torque go into the load's components 0-2 and 3-5, and a version-1
+// file's wall columns are added in besides, contact + wall per component (a zero of either sign
+// included), the sum the contact pass forms.
+TEST_CASE("version-1 and version-2 checkpoints are read into the contact load") {
     using namespace fb::particle;
     const std::vector<double> fc = {1.5, -0.0, 0.0, -2.25, 1e-300, 3.0};
     const std::vector<double> fw = {0.25, -0.0, -0.0, 2.25, 0.0, -1e-17};
     World out; // as a version-1 build had it
-    out.add_fields<ContactForce, ContactTorque, V1WallForce, V1WallTorque, Mass>();
+    out.add_fields<V2ContactForce, V2ContactTorque, V1WallForce, V1WallTorque, Mass>();
     out.particles().resize(fc.size());
     for (int k = 0; k < 3; ++k)
         for (std::size_t i = 0; i < fc.size(); ++i) {
-            out.particles().column<ContactForce>().comp(k)[i] = fc[i] * (k + 1);
+            out.particles().column<V2ContactForce>().comp(k)[i] = fc[i] * (k + 1);
             out.particles().column<V1WallForce>().comp(k)[i] = fw[i] * (k + 1);
-            out.particles().column<ContactTorque>().comp(k)[i] = -fc[i];
+            out.particles().column<V2ContactTorque>().comp(k)[i] = -fc[i];
             out.particles().column<V1WallTorque>().comp(k)[i] = fw[i];
             out.particles().column<Mass>().comp(0)[i] = 7.0 + double(i);
         }
@@ -230,40 +288,28 @@ TEST_CASE("a version-1 checkpoint is read with its wall columns added into the c
     CheckpointHeader h;
     h.scenario = "v1";
     write_checkpoint(path, out, h);
-    auto b = slurp(path);
-    auto as_version = [&](std::uint32_t v) { // the version field, and the checksum again
-        std::memcpy(b.data() + 8, &v, 4);
-        const std::size_t body = b.size() - 4 - 8;
-        std::uint64_t hash = 1469598103934665603ull; // FNV-1a, as checkpoint.cpp
-        for (std::size_t i = 0; i < body; ++i) {
-            hash ^= static_cast<unsigned char>(b[i]);
-            hash *= 1099511628211ull;
-        }
-        std::memcpy(b.data() + body, &hash, 8);
-        dump(path, b);
-    };
-    as_version(1);
+    set_version(path, 1);
     auto fresh = [] {
         auto w = std::make_unique<World>();
-        w->add_fields<ContactForce, ContactTorque, Mass>();
+        w->add_fields<ContactLoad, Mass>();
         return w;
     };
     auto in = fresh();
     CHECK(read_checkpoint(path, *in).version == 1);
-    auto bits = [](double q) { return std::bit_cast<std::uint64_t>(q); };
+    auto load = in->particles().cspan<ContactLoad>();
     for (int k = 0; k < 3; ++k)
         for (std::size_t i = 0; i < fc.size(); ++i) {
             CAPTURE(k);
             CAPTURE(i);
             const double f = fc[i] * (k + 1), w = fw[i] * (k + 1);
-            CHECK(bits(in->particles().column<ContactForce>().comp(k)[i]) == bits(f + w));
-            CHECK(bits(in->particles().column<ContactTorque>().comp(k)[i]) == bits(-fc[i] + fw[i]));
+            CHECK(bits(load(i, k)) == bits(f + w));
+            CHECK(bits(load(i, 3 + k)) == bits(-fc[i] + fw[i]));
             CHECK(in->particles().column<Mass>().comp(0)[i] == 7.0 + double(i));
         }
     // -0.0 + -0.0 stays -0.0: the plain sum, as the contact pass forms it.
-    CHECK(std::signbit(in->particles().column<ContactForce>().comp(0)[1]));
+    CHECK(std::signbit(load(1, 0)));
     // In a version-2 file the wall columns are foreign fields: refused by name, not dropped.
-    as_version(2);
+    set_version(path, 2);
     auto in2 = fresh();
     try {
         read_checkpoint(path, *in2);
@@ -272,14 +318,44 @@ TEST_CASE("a version-1 checkpoint is read with its wall columns added into the c
         CHECK(std::string(e.what()).find("field 'wall_force'") != std::string::npos);
     }
     // A version-1 file that lacks one of this build's fields is refused too.
-    as_version(1);
+    set_version(path, 1);
     auto in3 = fresh();
     in3->add_fields<InvMass>();
     try {
         read_checkpoint(path, *in3);
         FAIL("a checkpoint without one of the scenario's fields was accepted");
     } catch (const CheckpointError& e) {
-        CHECK(std::string(e.what()).find("has 3 of this scenario's 4 fields") != std::string::npos);
+        CHECK(std::string(e.what()).find("has 2 of this scenario's 3 fields") != std::string::npos);
+    }
+    fs::remove(path);
+
+    // A version-2 file: the two contact columns, as they are.
+    World out2;
+    out2.add_fields<V2ContactForce, V2ContactTorque, Mass>();
+    out2.particles().resize(fc.size());
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < fc.size(); ++i) {
+            out2.particles().column<V2ContactForce>().comp(k)[i] = fc[i] * (k + 1);
+            out2.particles().column<V2ContactTorque>().comp(k)[i] = fw[i] - double(k);
+        }
+    write_checkpoint(path, out2, h);
+    set_version(path, 2);
+    auto in4 = fresh();
+    CHECK(read_checkpoint(path, *in4).version == 2);
+    auto load4 = in4->particles().cspan<ContactLoad>();
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < fc.size(); ++i) {
+            CHECK(bits(load4(i, k)) == bits(fc[i] * (k + 1)));
+            CHECK(bits(load4(i, 3 + k)) == bits(fw[i] - double(k)));
+        }
+    // Written by this build's version, contact_force is a foreign field.
+    set_version(path, checkpoint_format_version);
+    auto in5 = fresh();
+    try {
+        read_checkpoint(path, *in5);
+        FAIL("a current-version file with the old contact columns was accepted");
+    } catch (const CheckpointError& e) {
+        CHECK(std::string(e.what()).find("field 'contact_force'") != std::string::npos);
     }
     fs::remove(path);
 }

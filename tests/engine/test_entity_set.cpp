@@ -87,3 +87,41 @@ TEST_CASE("columns are cache-line aligned for vector loads") {
     for (int k = 0; k < 3; ++k)
         CHECK(reinterpret_cast<std::uintptr_t>(w.span<Position>().comp(k)) % 64 == 0);
 }
+
+// Why: the contact load is interleaved (8 values per particle, components/particle_fields.hpp);
+// removal, append and resize must move or create whole lines, and copy_out / copy_in must give
+// the components as contiguous arrays, as checkpoints and output write them.
+TEST_CASE("an interleaved column keeps each entity's line together") {
+    World w;
+    fill(w, 6);
+    w.add_fields<ContactLoad>();
+    auto l = w.span<ContactLoad>();
+    static_assert(decltype(l)::stride == 8);
+    for (std::size_t i = 0; i < 6; ++i)
+        for (int k = 0; k < 6; ++k)
+            l(i, k) = double(10 * i + k);
+    CHECK(reinterpret_cast<std::uintptr_t>(l.comp(0)) % 64 == 0);
+    const std::vector<bool> keep{true, false, true, true, false, true};
+    bool flags[6];
+    for (std::size_t i = 0; i < 6; ++i)
+        flags[i] = keep[i];
+    w.particles().keep_if(std::span<const bool>(flags, 6));
+    w.particles().append(1);
+    auto& col = w.particles().column<ContactLoad>();
+    CHECK(col.size() == 5);
+    CHECK(col.stride() == 8);
+    const std::vector<std::size_t> from{0, 2, 3, 5};
+    std::vector<double> comp(5);
+    for (int k = 0; k < 6; ++k) {
+        col.copy_out(k, comp.data());
+        for (std::size_t i = 0; i < 4; ++i)
+            CHECK(comp[i] == double(10 * from[i] + k));
+        CHECK(comp[4] == 0.0); // the appended entity starts at zero
+        comp[4] = -1.0 - k;
+        col.copy_in(k, comp.data());
+    }
+    auto l2 = w.span<ContactLoad>();
+    for (int k = 0; k < 6; ++k)
+        CHECK(l2(4, k) == -1.0 - k);
+    CHECK(w.span<Id>()[3] == 105);
+}

@@ -9,9 +9,10 @@
 #include "engine/world.hpp"
 #include "systems/integration/velocity_verlet.hpp"
 
-#include <doctest/doctest.h>
-
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <doctest/doctest.h>
 #include <memory>
 
 using namespace fb;
@@ -23,35 +24,37 @@ constexpr double c_spin = 2e-6;  // [N m s]
 struct TestSpring {
     static constexpr std::string_view name = "test_spring";
     using reads = Reads<particle::Position, particle::AngularVelocity>;
-    using writes = Writes<particle::ContactForce, particle::ContactTorque>;
+    using writes = Writes<particle::ContactLoad>;
     template <class V>
     void run(const StepContext&, V& v) {
         auto x = v.template get<particle::Position>();
         auto om = v.template get<particle::AngularVelocity>();
-        auto f = v.template get<particle::ContactForce>();
-        auto t = v.template get<particle::ContactTorque>();
+        auto f = v.template get<particle::ContactLoad>(); // force, then torque
         for (std::size_t i = 0; i < x.size(); ++i)
             for (int k = 0; k < 3; ++k) {
                 f(i, k) = -k_spring * x(i, k);
-                t(i, k) = -c_spin * om(i, k);
+                f(i, 3 + k) = -c_spin * om(i, k);
             }
     }
 };
 
-using F = ForceSum<particle::ContactForce>;
-using T = TorqueSum<particle::ContactTorque>;
+using F = ForceSum<particle::ContactLoad>;
+using T = TorqueSum<particle::ContactLoad>;
 
-std::unique_ptr<World> oscillators() {
+std::unique_ptr<World> oscillators(std::size_t n = 5) {
     auto w = std::make_unique<World>();
-    w->add_fields<particle::Position, particle::Velocity, particle::AngularVelocity,
-                  particle::InvMass, particle::InvInertia, particle::ContactForce,
-                  particle::ContactTorque>();
+    w->add_fields<particle::Position,
+                  particle::Velocity,
+                  particle::AngularVelocity,
+                  particle::InvMass,
+                  particle::InvInertia,
+                  particle::ContactLoad>();
     install_integrator(*w, {0, 0, -9.81});
-    w->particles().resize(5);
+    w->particles().resize(n);
     auto x = w->span<particle::Position>();
     auto v = w->span<particle::Velocity>();
     auto om = w->span<particle::AngularVelocity>();
-    for (std::size_t i = 0; i < 5; ++i) {
+    for (std::size_t i = 0; i < n; ++i) {
         for (int k = 0; k < 3; ++k) {
             x(i, k) = 1e-3 * double(i + 1) * (k + 1);
             v(i, k) = 0.01 * double(k) - 0.003 * double(i);
@@ -63,7 +66,8 @@ std::unique_ptr<World> oscillators() {
     // The first half kick uses the accumulators as they stand: the forces at t = 0.
     StepContext c0;
     auto view = View<Reads<particle::Position, particle::AngularVelocity>,
-                     Writes<particle::ContactForce, particle::ContactTorque>, Overwrites<>>(*w);
+                     Writes<particle::ContactLoad>,
+                     Overwrites<>>(*w);
     TestSpring{}.run(c0, view);
     return w;
 }
@@ -124,4 +128,46 @@ TEST_CASE("a sub-cycle's deferred half kicks give the same bits as separate step
         const double xe = xi(i, 0) * std::cos(w0 * t) + v0(i, 0) / w0 * std::sin(w0 * t);
         CHECK(std::abs(xb(i, 0) - xe) < 2e-5 * amp);
     }
+}
+
+// Why: the kick's loop is compiled twice, for baseline x86-64 and for AVX-512 (kick_kernel.hpp),
+// and chosen by the CPU; the choice must never change a result. 203 particles: full vectors and
+// a remainder; sub-cycled, so both the single and the double half kick run.
+TEST_CASE("the AVX-512 kick gives the baseline kick's bits") {
+    if (!simd::avx512_supported()) {
+        MESSAGE("no AVX-512 on this CPU: only the baseline kick runs");
+        return;
+    }
+    auto run = [](simd::Kernel k) {
+        simd::set_kick_kernel(k);
+        auto w = oscillators(203);
+        Schedule s(*w);
+        Schedule inner(*w, "particles");
+        add_pair(inner);
+        s.add_subcycle("particles", std::move(inner), 4);
+        s.build();
+        for (int n = 0; n < 6; ++n) {
+            StepContext c;
+            c.step = n;
+            c.time = n * 4e-4;
+            c.dt = 4e-4;
+            s.run_step(c);
+        }
+        return w;
+    };
+    auto a = run(simd::Kernel::scalar);
+    auto b = run(simd::Kernel::avx512);
+    simd::set_kick_kernel(simd::avx512_supported() ? simd::Kernel::avx512 : simd::Kernel::scalar);
+    auto same = [](auto p, auto q) {
+        for (std::size_t i = 0; i < p.size(); ++i)
+            for (int k = 0; k < 3; ++k)
+                if (std::bit_cast<std::uint64_t>(p(i, k)) != std::bit_cast<std::uint64_t>(q(i, k)))
+                    return false;
+        return true;
+    };
+    CHECK(same(a->span<particle::Velocity>(), b->span<particle::Velocity>()));
+    CHECK(same(a->span<particle::AngularVelocity>(), b->span<particle::AngularVelocity>()));
+    CHECK(same(a->span<particle::Position>(), b->span<particle::Position>()));
+    // And the spins moved: the torque part of the load was read.
+    CHECK(a->span<particle::AngularVelocity>()(7, 1) != 10.0 * double(7 + 1));
 }

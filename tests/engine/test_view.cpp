@@ -12,7 +12,7 @@ using namespace fb;
 using namespace fb::particle;
 
 namespace {
-using V = View<Reads<Position, Gravity>, Writes<Velocity>, Overwrites<ContactForce>>;
+using V = View<Reads<Position, Gravity>, Writes<Velocity>, Overwrites<DragForce>>;
 
 template <class View_, class T>
 concept CanGet = requires(const View_& v) { v.template get<T>(); };
@@ -20,14 +20,14 @@ concept CanGet = requires(const View_& v) { v.template get<T>(); };
 
 static_assert(CanGet<V, Position>);
 static_assert(CanGet<V, Velocity>);
-static_assert(CanGet<V, ContactForce>);
+static_assert(CanGet<V, DragForce>);
 static_assert(CanGet<V, Gravity>);
 static_assert(!CanGet<V, Diameter>, "undeclared field must not be reachable");
 static_assert(!CanGet<V, Domain>, "undeclared resource must not be reachable");
 
 TEST_CASE("read-declared fields are const, write-declared are mutable") {
     World w;
-    w.add_fields<Position, Velocity, ContactForce>();
+    w.add_fields<Position, Velocity, DragForce>();
     w.emplace<Gravity>();
     w.particles().resize(3);
     V v(w);

@@ -484,8 +484,8 @@ struct Pair {
         s.overlap_limit = 0.05;
         dem::install(w, s);
         sch = std::make_unique<Schedule>(w);
-        using F = ForceSum<ContactForce>;
-        using T = TorqueSum<ContactTorque>;
+        using F = ForceSum<ContactLoad>;
+        using T = TorqueSum<ContactLoad>;
         using Law = contact::LinearSpringDashpot;
         const auto& mt = w.get<dem::MaterialTable>();
         dem::add_dem_step<Law, F, T>(*sch, mt);
