@@ -1,2 +1,2 @@
-add_library(fb_integration STATIC kick_kernel.cpp)
-target_link_libraries(fb_integration PUBLIC fb_engine)
+add_library(fb_integration INTERFACE)
+target_link_libraries(fb_integration INTERFACE fb_engine)

@@ -43,7 +43,6 @@
 #include "engine/step_context.hpp"
 #include "engine/view.hpp"
 #include "engine/world.hpp"
-#include "systems/integration/kick_kernel.hpp"
 
 #include <array>
 #include <cmath>
@@ -182,8 +181,7 @@ public:
               // made the kick cost as much as a contact loop); the sum keeps the order
               // 0 + F_1 + F_2 + ...
               fs{Part<Gs, false>(v.template get<Gs>())...},
-              ts{Part<Ts, true>(v.template get<Ts>())...},
-              avx512(simd::kick_kernel() == simd::Kernel::avx512) {}
+              ts{Part<Ts, true>(v.template get<Ts>())...} {}
 
         void operator()(std::size_t b, std::size_t e, int halves) const {
             if (halves == 2)
@@ -196,75 +194,43 @@ public:
         // (components/particle_fields.hpp), read once for its force and torque.
         template <int Halves>
         void run(std::size_t b, std::size_t e) const {
-#ifdef FB_AVX512_AUTOVEC
-            if (avx512) {
-                rows_avx512<Halves>(u.comp(0),
-                                    u.comp(1),
-                                    u.comp(2),
-                                    w.comp(0),
-                                    w.comp(1),
-                                    w.comp(2),
-                                    inv_m.comp(0),
-                                    inv_i.comp(0),
-                                    fs,
-                                    ts,
-                                    h,
-                                    g,
-                                    b,
-                                    e);
-                return;
-            }
-#endif
-            rows_baseline<Halves>(u.comp(0),
-                                  u.comp(1),
-                                  u.comp(2),
-                                  w.comp(0),
-                                  w.comp(1),
-                                  w.comp(2),
-                                  inv_m.comp(0),
-                                  inv_i.comp(0),
-                                  fs,
-                                  ts,
-                                  h,
-                                  g,
-                                  b,
-                                  e);
+            rows<Halves>(u.comp(0),
+                         u.comp(1),
+                         u.comp(2),
+                         w.comp(0),
+                         w.comp(1),
+                         w.comp(2),
+                         inv_m.comp(0),
+                         inv_i.comp(0),
+                         fs,
+                         ts,
+                         h,
+                         g,
+                         b,
+                         e);
         }
-
-        // The same source twice: for baseline x86-64 and for AVX-512 (kick_kernel.hpp).
-        template <int Halves, class... A>
-        static void rows_baseline(A... a) {
-            rows<Halves>(a...);
-        }
-
-#ifdef FB_AVX512_AUTOVEC
-        template <int Halves, class... A>
-        FB_AVX512_AUTOVEC static void rows_avx512(A... a) {
-            rows<Halves>(a...);
-        }
-#endif
 
         // The velocities and spins as restrict parameters: they alias nothing else the loop
         // reads, and without saying so the compiler did not vectorize a load's line (an
-        // interleaved group of loads with a gap) behind a run-time alias check. Always inlined,
-        // so it is compiled for the target of the function that calls it.
+        // interleaved group of loads with a gap) behind a run-time alias check. (Compiled for
+        // AVX-512 as well, the kick-drift ran no faster on the B bed: 206 against 203 µs per
+        // step, session 35; it waits on memory, as in session 26.)
         template <int Halves, class FT, class TT>
-        [[gnu::always_inline]] static inline void rows(double* __restrict u0,
-                                                       double* __restrict u1,
-                                                       double* __restrict u2,
-                                                       double* __restrict w0,
-                                                       double* __restrict w1,
-                                                       double* __restrict w2,
-                                                       const double* __restrict im,
-                                                       const double* __restrict ii,
-                                                       const FT fl,
-                                                       const TT tl,
-                                                       const double hh,
-                                                       const std::array<double, 3> g,
-                                                       std::size_t b,
-                                                       std::size_t e) {
+        static void rows(double* __restrict u0,
+                         double* __restrict u1,
+                         double* __restrict u2,
+                         double* __restrict w0,
+                         double* __restrict w1,
+                         double* __restrict w2,
+                         const double* __restrict im,
+                         const double* __restrict ii,
+                         const FT fl,
+                         const TT tl,
+                         const double hh,
+                         const std::array<double, 3> g,
+                         std::size_t b,
+                         std::size_t e) {
             const double g0 = g[0], g1 = g[1], g2 = g[2];
-#pragma GCC ivdep
             for (std::size_t i = b; i < e; ++i) {
                 const double a0 = hh * (sum(fl, i, 0) * im[i] + g0);
                 const double a1 = hh * (sum(fl, i, 1) * im[i] + g1);
@@ -307,7 +273,6 @@ public:
         double h;
         std::tuple<Part<Gs, false>...> fs;
         std::tuple<Part<Ts, true>...> ts;
-        bool avx512; // the kick's loop for AVX-512 (kick_kernel.hpp)
     };
 
     template <class V, class... Gs>

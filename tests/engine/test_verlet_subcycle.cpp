@@ -9,9 +9,7 @@
 #include "engine/world.hpp"
 #include "systems/integration/velocity_verlet.hpp"
 
-#include <bit>
 #include <cmath>
-#include <cstdint>
 #include <doctest/doctest.h>
 #include <memory>
 
@@ -128,46 +126,4 @@ TEST_CASE("a sub-cycle's deferred half kicks give the same bits as separate step
         const double xe = xi(i, 0) * std::cos(w0 * t) + v0(i, 0) / w0 * std::sin(w0 * t);
         CHECK(std::abs(xb(i, 0) - xe) < 2e-5 * amp);
     }
-}
-
-// Why: the kick's loop is compiled twice, for baseline x86-64 and for AVX-512 (kick_kernel.hpp),
-// and chosen by the CPU; the choice must never change a result. 203 particles: full vectors and
-// a remainder; sub-cycled, so both the single and the double half kick run.
-TEST_CASE("the AVX-512 kick gives the baseline kick's bits") {
-    if (!simd::avx512_supported()) {
-        MESSAGE("no AVX-512 on this CPU: only the baseline kick runs");
-        return;
-    }
-    auto run = [](simd::Kernel k) {
-        simd::set_kick_kernel(k);
-        auto w = oscillators(203);
-        Schedule s(*w);
-        Schedule inner(*w, "particles");
-        add_pair(inner);
-        s.add_subcycle("particles", std::move(inner), 4);
-        s.build();
-        for (int n = 0; n < 6; ++n) {
-            StepContext c;
-            c.step = n;
-            c.time = n * 4e-4;
-            c.dt = 4e-4;
-            s.run_step(c);
-        }
-        return w;
-    };
-    auto a = run(simd::Kernel::scalar);
-    auto b = run(simd::Kernel::avx512);
-    simd::set_kick_kernel(simd::avx512_supported() ? simd::Kernel::avx512 : simd::Kernel::scalar);
-    auto same = [](auto p, auto q) {
-        for (std::size_t i = 0; i < p.size(); ++i)
-            for (int k = 0; k < 3; ++k)
-                if (std::bit_cast<std::uint64_t>(p(i, k)) != std::bit_cast<std::uint64_t>(q(i, k)))
-                    return false;
-        return true;
-    };
-    CHECK(same(a->span<particle::Velocity>(), b->span<particle::Velocity>()));
-    CHECK(same(a->span<particle::AngularVelocity>(), b->span<particle::AngularVelocity>()));
-    CHECK(same(a->span<particle::Position>(), b->span<particle::Position>()));
-    // And the spins moved: the torque part of the load was read.
-    CHECK(a->span<particle::AngularVelocity>()(7, 1) != 10.0 * double(7 + 1));
 }
