@@ -212,24 +212,26 @@ public:
 
         // The velocities and spins as restrict parameters: they alias nothing else the loop
         // reads, and without saying so the compiler did not vectorize a load's line (an
-        // interleaved group of loads with a gap) behind a run-time alias check. (Compiled for
+        // interleaved group of loads with a gap) behind a run-time alias check; and not inlined,
+        // since inlined into the caller the promise was lost (the coupled scenes' kick, summing
+        // the load, the drag and the pressure force, went unvectorized). (Compiled for
         // AVX-512 as well, the kick-drift ran no faster on the B bed: 206 against 203 µs per
         // step, session 35; it waits on memory, as in session 26.)
         template <int Halves, class FT, class TT>
-        static void rows(double* __restrict u0,
-                         double* __restrict u1,
-                         double* __restrict u2,
-                         double* __restrict w0,
-                         double* __restrict w1,
-                         double* __restrict w2,
-                         const double* __restrict im,
-                         const double* __restrict ii,
-                         const FT fl,
-                         const TT tl,
-                         const double hh,
-                         const std::array<double, 3> g,
-                         std::size_t b,
-                         std::size_t e) {
+        [[gnu::noinline]] static void rows(double* __restrict u0,
+                                           double* __restrict u1,
+                                           double* __restrict u2,
+                                           double* __restrict w0,
+                                           double* __restrict w1,
+                                           double* __restrict w2,
+                                           const double* __restrict im,
+                                           const double* __restrict ii,
+                                           const FT fl,
+                                           const TT tl,
+                                           const double hh,
+                                           const std::array<double, 3> g,
+                                           std::size_t b,
+                                           std::size_t e) {
             const double g0 = g[0], g1 = g[1], g2 = g[2];
             for (std::size_t i = b; i < e; ++i) {
                 const double a0 = hh * (sum(fl, i, 0) * im[i] + g0);
@@ -305,7 +307,7 @@ public:
             pending.dt = ctx.dt;
             pending.apply = [kk = typename Pair::template Kick<V, Fs...>(v, ctx.dt)] {
                 parallel_for_stream(kk.u.size(),
-                                    [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
+                                                      [&](std::size_t b, std::size_t e) { kk(b, e, 1); });
             };
             return;
         }
