@@ -165,7 +165,9 @@ namespace {
 std::size_t bytes_per_particle(World& w) {
     std::size_t b = 0;
     w.particles().for_each_column(
-        [&](ColumnBase& c) { b += c.value_bytes() * static_cast<std::size_t>(c.rank()); });
+        [&](ColumnBase& c) { // an interleaved column holds `stride` values per particle
+            b += c.value_bytes() * static_cast<std::size_t>(std::max(c.rank(), c.stride()));
+        });
     const std::size_t n = std::max<std::size_t>(1, w.particles().size());
     const auto& nl = w.get<dem::NeighborList>();
     const auto& h = w.get<dem::ContactHistory>();

@@ -27,9 +27,10 @@
 // the even block before it, then from the earlier rows of its own block, then its own pairs, its
 // walls, then the crossing slots; for a particle of an even block, the reactions from the
 // earlier rows of its block, its own pairs, its walls, the reactions from the odd block before
-// it, then the crossing slots. (A pass that copied the lines into six force and torque columns
-// for the kicks cost 9 % of the step on the A bed at rest, at memory bandwidth: session 35,
-// bench/README.md.) After the spatial sort a block is a run of bin layers and nearly every pair
+// it, then the crossing slots. (Without the pass that copied the lines into six force and torque
+// columns for the kicks, the whole step went 1.04-1.10x faster on the A bed at rest, 1.02x on
+// the B bed, 2 threads: session 35, bench/README.md.) After the spatial sort a block is a run of
+// bin layers and nearly every pair
 // lies within it or the next (reactions straight into the partner, not a slot for every pair:
 // 0.82 of the contact time on the 72 500-particle B bed; the next block's pairs straight in as
 // well, instead of through slots: session 14, bench/README.md). A slot holds zeros while its
