@@ -30,14 +30,13 @@
 // it, then the crossing slots. (Without the pass that copied the lines into six force and torque
 // columns for the kicks, the whole step went 1.04-1.10x faster on the A bed at rest, 1.02x on
 // the B bed, 2 threads: session 35, bench/README.md.) After the spatial sort a block is a run of
-// bin layers and nearly every pair
-// lies within it or the next (reactions straight into the partner, not a slot for every pair:
-// 0.82 of the contact time on the 72 500-particle B bed; the next block's pairs straight in as
-// well, instead of through slots: session 14, bench/README.md). A slot holds zeros while its
-// pair does not touch (zeroed at each list build and when a contact ends), so pass 2 sums its
-// slots without a test. Newton's third law holds exactly for the force (the reaction is the
-// negated value). The torque on a from a contact is (r_a n_a) x F_t,a; seen from b, n_b = -n and
-// F_t,b = -F_t, so both are r c_e:
+// bin layers and nearly every pair lies within it or the next (reactions straight into the
+// partner, not a slot for every pair: 0.82 of the contact time on the 72 500-particle B bed; the
+// next block's pairs straight in as well, instead of through slots: session 14,
+// bench/README.md). A slot holds zeros while its pair does not touch (zeroed at each list build
+// and when a contact ends), so pass 2 sums its slots without a test. Newton's third law holds
+// exactly for the force (the reaction is the negated value). The torque on a from a contact is
+// (r_a n_a) x F_t,a; seen from b, n_b = -n and F_t,b = -F_t, so both are r c_e:
 //   T_i = r_i sum over contacts of n x F_t                                         [N m]
 // (the owner's contacts scaled once per row, each reaction by its partner's radius).
 // History: entry e keeps the spring of pair e while it touches; a pair whose overlap has ended
