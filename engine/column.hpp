@@ -11,6 +11,8 @@
 // set together, so spans taken during a step stay valid for the whole step.
 #include "engine/resource_id.hpp"
 
+#include <tbb/cache_aligned_allocator.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -23,7 +25,6 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
-#include <tbb/cache_aligned_allocator.h>
 #include <type_traits>
 #include <vector>
 

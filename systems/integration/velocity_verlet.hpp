@@ -44,10 +44,11 @@
 #include "engine/view.hpp"
 #include "engine/world.hpp"
 
+#include <tbb/enumerable_thread_specific.h>
+
 #include <array>
 #include <cmath>
 #include <limits>
-#include <tbb/enumerable_thread_specific.h>
 #include <tuple>
 #include <utility>
 

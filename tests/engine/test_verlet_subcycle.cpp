@@ -9,11 +9,10 @@
 #include "engine/world.hpp"
 #include "systems/integration/velocity_verlet.hpp"
 
-#include <cmath>
 #include <doctest/doctest.h>
-#include <memory>
 
-using namespace fb;
+#include <cmath>
+#include <memory>
 
 namespace {
 constexpr double k_spring = 4.0; // [N/m]: with m = 1e-3 kg, omega = sqrt(k/m) = 63.2 rad/s
@@ -39,7 +38,7 @@ struct TestSpring {
 using F = ForceSum<particle::ContactLoad>;
 using T = TorqueSum<particle::ContactLoad>;
 
-std::unique_ptr<World> oscillators(std::size_t n = 5) {
+std::unique_ptr<World> oscillators() {
     auto w = std::make_unique<World>();
     w->add_fields<particle::Position,
                   particle::Velocity,
@@ -48,11 +47,11 @@ std::unique_ptr<World> oscillators(std::size_t n = 5) {
                   particle::InvInertia,
                   particle::ContactLoad>();
     install_integrator(*w, {0, 0, -9.81});
-    w->particles().resize(n);
+    w->particles().resize(5);
     auto x = w->span<particle::Position>();
     auto v = w->span<particle::Velocity>();
     auto om = w->span<particle::AngularVelocity>();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < 5; ++i) {
         for (int k = 0; k < 3; ++k) {
             x(i, k) = 1e-3 * double(i + 1) * (k + 1);
             v(i, k) = 0.01 * double(k) - 0.003 * double(i);
