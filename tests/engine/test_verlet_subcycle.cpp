@@ -14,6 +14,8 @@
 #include <cmath>
 #include <memory>
 
+using namespace fb;
+
 namespace {
 constexpr double k_spring = 4.0; // [N/m]: with m = 1e-3 kg, omega = sqrt(k/m) = 63.2 rad/s
 constexpr double c_spin = 2e-6;  // [N m s]
